@@ -1,0 +1,52 @@
+"""ftgc-gen: the command line. Each subcommand lives in ftgc_codegen/commands/<name>.py.
+
+A command module defines HELP (one line), configure(parser) and run(args) -> int. User errors are raised as
+FtgcError and printed as one line; argparse errors exit 2 with argparse's one-line message.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from .errors import FtgcError
+
+COMMANDS = ("list", "check", "build", "trim", "sim", "report", "bench")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="ftgc-gen",
+        description="Check, generate and fly SDRE guidance and control laws for damaged aircraft.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in COMMANDS:
+        try:
+            mod = importlib.import_module(f".commands.{name}", __package__)
+        except ModuleNotFoundError as exc:
+            if exc.name and exc.name.endswith(f"commands.{name}"):
+                continue  # command not built yet
+            raise
+        p = sub.add_parser(name, help=mod.HELP, description=mod.HELP)
+        mod.configure(p)
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._run(args) or 0)
+    except FtgcError as exc:
+        print(f"ftgc-gen {args.command}: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("ftgc-gen: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

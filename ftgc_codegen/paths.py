@@ -1,0 +1,12 @@
+"""Where the project's folders are (the repository root holds models/, templates/, generated/)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+ROOT = Path(os.environ.get("FTGC_ROOT", Path(__file__).resolve().parents[1]))
+MODELS = ROOT / "models"
+TEMPLATES = ROOT / "templates"
+GENERATED = ROOT / "generated"
+BUILD = ROOT / "build"
