@@ -1,0 +1,110 @@
+"""A model: its loops and the controller that chains them (guidance + loops + saturation in one step).
+
+The controller is described once, symbolically: named scalar inputs (measurements, commands, time, parameters),
+an ordered list of stages (one SDRE loop each) whose states, commands and scheduling parameters are CasADi
+expressions of the inputs and of earlier stages' outputs, and output expressions. That one description drives
+every template (SPEC §3); the glue expressions are code-generated with the loops.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import casadi as ca
+
+from .errors import ModelDefinitionError
+from .loop import Loop
+
+
+class Stage:
+    """One SDRE loop inside a controller. ``u`` are symbols for its (saturated) outputs, usable downstream."""
+
+    def __init__(self, loop: Loop, x: ca.SX, ref: ca.SX | None = None, theta: ca.SX | None = None,
+                 setpoint: ca.SX | None = None) -> None:
+        self.loop = loop
+        self.x = ca.vec(ca.SX(x))
+        self.ref = ca.vec(ca.SX(ref)) if ref is not None else ca.SX.zeros(loop.n_i, 1)
+        self.theta = ca.vec(ca.SX(theta)) if theta is not None else ca.SX(0, 1)
+        self.setpoint = ca.vec(ca.SX(setpoint)) if setpoint is not None else ca.SX.zeros(loop.n, 1)
+        for what, e, k in (("x", self.x, loop.n), ("ref", self.ref, loop.n_i), ("theta", self.theta,
+                           len(loop.theta)), ("setpoint", self.setpoint, loop.n)):
+            if e.numel() != k:
+                raise ModelDefinitionError(f"stage of loop '{loop.name}': {what} must have {k} entries, got {e.numel()}")
+        self.u = ca.vertcat(*[ca.SX.sym(f"{loop.name}.{n}") for n in loop.u_names])
+
+
+@dataclass
+class Controller:
+    """inputs: scalar SX symbols (names become the input layout); outputs: expressions; stages in call order."""
+
+    inputs: Sequence[ca.SX]
+    stages: Sequence[Stage]
+    outputs: ca.SX
+    output_names: Sequence[str]
+    dt: float = 0.01
+
+    def __post_init__(self) -> None:
+        names = [s.name() for s in self.inputs]
+        if len(set(names)) != len(names):
+            raise ModelDefinitionError(f"controller inputs have duplicate names: {names}")
+        self.outputs = ca.vec(ca.SX(self.outputs))
+        if self.outputs.numel() != len(self.output_names):
+            raise ModelDefinitionError(
+                f"controller has {self.outputs.numel()} outputs but {len(self.output_names)} output names")
+        if not self.dt > 0:
+            raise ModelDefinitionError(f"controller dt must be > 0, got {self.dt}")
+        allowed = set(names)
+        for k, st in enumerate(self.stages):
+            used = {s.name() for s in ca.symvar(ca.vertcat(st.x, st.ref, st.theta, st.setpoint))}
+            bad = used - allowed
+            if bad:
+                raise ModelDefinitionError(
+                    f"stage {k} (loop '{st.loop.name}') uses {sorted(bad)}, which are neither controller inputs "
+                    "nor outputs of an earlier stage")
+            allowed |= {s.name() for s in ca.symvar(st.u)}
+        bad = {s.name() for s in ca.symvar(self.outputs)} - allowed
+        if bad:
+            raise ModelDefinitionError(f"controller outputs use unknown symbols {sorted(bad)}")
+
+    @property
+    def input_names(self) -> list[str]:
+        return [s.name() for s in self.inputs]
+
+    @staticmethod
+    def single(loop: Loop, dt: float = 0.01) -> Controller:
+        """The controller of one loop: inputs are its states, the commands ref_<tracked> and its parameters."""
+        xs = [ca.SX.sym(n) for n in loop.x_names]
+        refs = [ca.SX.sym(f"ref_{t}") for t in loop.track]
+        th = [ca.SX.sym(n) for n in loop.theta_names]
+        st = Stage(loop, ca.vertcat(*xs), ca.vertcat(*refs) if refs else None, ca.vertcat(*th) if th else None)
+        return Controller([*xs, *refs, *th], [st], st.u, list(loop.u_names), dt)
+
+
+@dataclass
+class Model:
+    name: str
+    loops: list[Loop]
+    controller: Controller | None = None
+    description: str = ""
+    plant: object | None = None  # an ftgc_codegen.aircraft.base.Aircraft, when the model has one
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not self.name.isidentifier():
+            raise ModelDefinitionError(f"model name '{self.name}' must be an identifier")
+        names = [lp.name for lp in self.loops]
+        if len(set(names)) != len(names):
+            raise ModelDefinitionError(f"model '{self.name}': duplicate loop names {names}")
+        if self.controller is not None:
+            for st in self.controller.stages:
+                if st.loop not in self.loops:
+                    raise ModelDefinitionError(f"model '{self.name}': stage loop '{st.loop.name}' is not in loops")
+
+    def loop(self, name: str) -> Loop:
+        for lp in self.loops:
+            if lp.name == name:
+                return lp
+        from .errors import FtgcError
+
+        raise FtgcError(f"model '{self.name}' has no loop '{name}'; loops: {', '.join(lp.name for lp in self.loops)}")
