@@ -1,0 +1,109 @@
+"""Generate, check and compile: the steps behind `ftgc-gen build` (generate, build and load are separate)."""
+
+from __future__ import annotations
+
+import filecmp
+import os
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import paths
+from .errors import FtgcError, StaleGenerated
+from .manifest import input_hash, read_manifest, verify_files
+from .registry import load_model
+
+
+@dataclass
+class BuildResult:
+    model: str
+    regenerated: bool
+    compiled: bool
+    library: Path
+
+
+def generated_dir(model: str) -> Path:
+    return paths.GENERATED / model
+
+
+def is_up_to_date(model: str) -> bool:
+    folder = generated_dir(model)
+    try:
+        doc = read_manifest(folder)
+        verify_files(folder, doc)
+    except FtgcError:
+        return False
+    return doc.get("source_hash") == input_hash(model)
+
+
+def regenerate(model: str, folder: Path | None = None) -> Path:
+    from .codegen import generate
+
+    folder = folder or generated_dir(model)
+    generate(load_model(model), folder)
+    return folder
+
+
+def diff_generated(model: str) -> list[str]:
+    """Regenerate into a temporary folder and list every difference from generated/<model>/."""
+    current = generated_dir(model)
+    with tempfile.TemporaryDirectory(prefix=f"ftgc-check-{model}-") as tmp:
+        fresh = regenerate(model, Path(tmp) / model)
+        a = {p.name for p in current.iterdir() if p.is_file()} if current.exists() else set()
+        b = {p.name for p in fresh.iterdir() if p.is_file()}
+        diffs = [f"generated/{model}/{n} would be created" for n in sorted(b - a)]
+        diffs += [f"generated/{model}/{n} is not produced any more" for n in sorted(a - b)]
+        diffs += [f"generated/{model}/{n} differs from what models/ and templates/ produce"
+                  for n in sorted(a & b) if not filecmp.cmp(current / n, fresh / n, shallow=False)]
+    return diffs
+
+
+def library_path(model: str, doc: dict | None = None) -> Path:
+    doc = doc or read_manifest(generated_dir(model))
+    return paths.BUILD / model / f"lib{model}-{doc['c_sources_hash'][:16]}.so"
+
+
+def compile_library(model: str, extra_flags: list[str] | None = None) -> tuple[Path, bool]:
+    """Compile generated/<model> into build/<model>/lib<model>-<c hash>.so; skip if that file exists."""
+    folder = generated_dir(model)
+    doc = read_manifest(folder)
+    verify_files(folder, doc)
+    lib = library_path(model, doc)
+    if extra_flags:
+        lib = lib.with_name(lib.stem + "-" + "".join(f.strip("-")[0] for f in extra_flags) + ".so")
+    if lib.exists():
+        return lib, False
+    lib.parent.mkdir(parents=True, exist_ok=True)
+    cc = os.environ.get("CC", "cc")
+    srcs = [str(folder / s) for s in doc["layout"]["c_sources"]]
+    tmp = lib.with_suffix(f".tmp{os.getpid()}")
+    cmd = [cc, *doc["layout"]["cflags"], *(extra_flags or []), "-shared", "-fPIC", "-I", str(folder), "-o",
+           str(tmp), *srcs, "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise FtgcError(f"compiling generated/{model} failed: {proc.stderr.strip().splitlines()[0] if proc.stderr else ''}"
+                        f" (command: {' '.join(cmd[:8])} ...)")
+    os.replace(tmp, lib)  # atomic: a half-written library is never loaded
+    return lib, True
+
+
+def build(model: str, force: bool = False) -> BuildResult:
+    regenerated = False
+    if force or not is_up_to_date(model):
+        regenerate(model)
+        regenerated = True
+    lib, compiled = compile_library(model)
+    return BuildResult(model, regenerated, compiled, lib)
+
+
+def check_generated(model: str) -> None:
+    diffs = diff_generated(model)
+    if diffs:
+        raise StaleGenerated(f"{diffs[0]}" + (f" (and {len(diffs) - 1} more)" if len(diffs) > 1 else "")
+                             + f"; run `ftgc-gen build {model}` and commit generated/{model}")
+
+
+def clean(model: str) -> None:
+    shutil.rmtree(paths.BUILD / model, ignore_errors=True)

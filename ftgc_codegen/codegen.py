@@ -1,0 +1,186 @@
+"""Generate a model's C: CasADi for the glue, A(x), B(x), Q, R (and the plant), Jinja2 for the rest (SPEC §3).
+
+generate(model, folder) writes every file of generated/<model>/ deterministically: the same models/, templates/
+and generator sources give byte-identical files. Symbols carry the model's and loop's names.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import jinja2
+
+from . import paths
+from .blend import optimize_blend
+from .factor import augment, factorise, weights
+from .loop import Blend, Loop
+from .manifest import file_sha256, input_hash, write_manifest
+from .model import Controller, Model
+
+CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+TELEMETRY_FIELDS = ("status", "iterations", "residual", "fallbacks", "saturated", "cold")
+
+
+@dataclass
+class StageSpec:
+    loop: str
+    prefix: str
+    n: int
+    m: int
+    ni: int
+    nt: int
+    na: int
+    bias: bool
+    z0: float
+    track_idx: list[int]
+    u_lo: list[str]
+    u_hi: list[str]
+    su_offset: int
+    glue_fn: str
+    sdc_fn: str
+    aug_names: list[str]
+    u_names: list[str]
+
+
+def _c_double(v: float) -> str:
+    if v == float("inf"):
+        return "HUGE_VAL"
+    if v == float("-inf"):
+        return "-HUGE_VAL"
+    return repr(float(v))
+
+
+def _env() -> jinja2.Environment:
+    return jinja2.Environment(loader=jinja2.FileSystemLoader(str(paths.TEMPLATES)), undefined=jinja2.StrictUndefined,
+                              keep_trailing_newline=True, trim_blocks=False, lstrip_blocks=False)
+
+
+def blend_weights(loop: Loop) -> dict[str, dict[str, float]]:
+    """Weights of every Blend factorisation of the loop (searched where alpha='optimize')."""
+    out = {}
+    for name, fac in loop.factorisations.items():
+        if isinstance(fac, Blend):
+            out[name] = dict(fac.alpha) if isinstance(fac.alpha, dict) else optimize_blend(loop, name)
+    return out
+
+
+def _lint_casadi(src: str) -> str:
+    """CasADi's C leaves some parameters unused; mark them so the file compiles with -Wall -Wextra -Werror."""
+    def mark(m: re.Match) -> str:
+        head, params = m.group(0), m.group(2)
+        names = [p.strip().split()[-1].lstrip("*") for p in params.split(",") if p.strip() and p.strip() != "void"]
+        return head + "".join(f"\n  (void){n};" for n in names)
+
+    return re.sub(r"^((?:static |CASADI_SYMBOL_EXPORT )[^\n;]*?\w+)\(([^()]*)\)\s*\{", mark, src, flags=re.M)
+
+
+def _casadi_functions(model: Model, ctrl: Controller, alphas: dict[str, dict[str, dict[str, float]]]) -> tuple[
+        list[ca.Function], list[StageSpec], ca.Function, int]:
+    inp = ca.vertcat(*ctrl.inputs)
+    su_syms = [s for st in ctrl.stages for s in ca.vertsplit(st.u)]
+    su = ca.vertcat(*su_syms) if su_syms else ca.SX(0, 1)
+    funcs: list[ca.Function] = []
+    specs: list[StageSpec] = []
+    off = 0
+    for st in ctrl.stages:
+        lp = st.loop
+        prefix = f"{model.name}_{lp.name}"
+        glue = ca.Function(f"{prefix}_glue", [inp, su], [st.x, st.ref, st.theta, st.setpoint],
+                           ["in", "stage_u"], ["x", "ref", "theta", "setpoint"])
+        sdc = factorise(lp, alpha=alphas.get(lp.name, {}).get(lp.default))
+        Aa, Ba = augment(lp, sdc)
+        Qa, R = weights(lp)
+        sdc_fn = ca.Function(f"{prefix}_sdc", [lp.xs, lp.us, lp.thetas],
+                             [ca.densify(Aa), ca.densify(Ba), ca.densify(Qa), ca.densify(R), ca.densify(lp.u0)],
+                             ["x", "u_prev", "theta"], ["A", "B", "Q", "R", "u0"])
+        funcs += [glue, sdc_fn]
+        specs.append(StageSpec(
+            loop=lp.name, prefix=prefix, n=lp.n, m=lp.m, ni=lp.n_i, nt=len(lp.theta), na=lp.na, bias=lp.bias,
+            z0=lp.z0, track_idx=lp.track_idx, u_lo=[_c_double(v) for v in lp.u_lo],
+            u_hi=[_c_double(v) for v in lp.u_hi], su_offset=off, glue_fn=glue.name(), sdc_fn=sdc_fn.name(),
+            aug_names=lp.augmented_names, u_names=lp.u_names))
+        off += lp.m
+    out_fn = ca.Function(f"{model.name}_output", [inp, su], [ctrl.outputs], ["in", "stage_u"], ["out"])
+    funcs.append(out_fn)
+    return funcs, specs, out_fn, off
+
+
+def generate(model: Model, folder: Path) -> list[Path]:
+    """Write generated/<model>/ into ``folder``; returns the files written (sorted)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for old in folder.iterdir():
+        if old.is_file():
+            old.unlink()
+    ctrl = model.controller or Controller.single(model.loops[0])
+    alphas = {lp.name: blend_weights(lp) for lp in model.loops}
+    funcs, specs, out_fn, n_su = _casadi_functions(model, ctrl, alphas)
+
+    extra_funcs = []
+    if hasattr(model, "plant_functions"):
+        extra_funcs = list(model.plant_functions())  # type: ignore[attr-defined]
+    cg = ca.CodeGenerator(f"{model.name}_casadi.c", {"with_header": True, "casadi_real": "double",
+                                                      "casadi_int": "long long int", "verbose": False})
+    for f in funcs + extra_funcs:
+        cg.add(f)
+    cg.generate(str(folder) + "/")
+    csrc = folder / f"{model.name}_casadi.c"
+    csrc.write_text(_lint_casadi(csrc.read_text()))
+
+    work = {"arg": 1, "res": 1, "iw": 1, "w": 1}
+    for f in funcs:
+        work["arg"] = max(work["arg"], f.sz_arg())
+        work["res"] = max(work["res"], f.sz_res())
+        work["iw"] = max(work["iw"], f.sz_iw())
+        work["w"] = max(work["w"], f.sz_w())
+
+    src_hash = input_hash(model.name)
+    telemetry = [f"{s.loop}.{t}" for s in specs for t in TELEMETRY_FIELDS]
+    ctx = dict(
+        model=model.name, MODEL=model.name.upper(), stages=specs, dt=repr(float(ctrl.dt)), n_in=len(ctrl.inputs),
+        n_out=len(ctrl.output_names), n_tel=len(telemetry), n_stage_u=n_su, input_names=ctrl.input_names,
+        output_names=list(ctrl.output_names), telemetry_names=telemetry, casadi=work, output_fn=out_fn.name(),
+        source_hash=src_hash, cflags=CFLAGS,
+        loop_layout=[{"loop": s.loop, "augmented_state": s.aug_names, "inputs": s.u_names} for s in specs],
+    )
+    env = _env()
+    written = [csrc, folder / f"{model.name}_casadi.h"]
+
+    def render(template: str, name: str, **kw) -> None:
+        path = folder / name
+        path.write_text(env.get_template(template).render(**ctx, **kw))
+        written.append(path)
+
+    render("ftgc_common.h.j2", "ftgc_common.h")
+    for s in specs:
+        render("riccati.h.j2", f"{s.prefix}_riccati.h", prefix=s.prefix, n=s.na, m=s.m)
+        render("riccati.c.j2", f"{s.prefix}_riccati.c", prefix=s.prefix, n=s.na, m=s.m)
+    render("controller.h.j2", f"{model.name}.h")
+    render("controller.c.j2", f"{model.name}_controller.c")
+    sources = sorted(p.name for p in written if p.suffix == ".c") + [f"{model.name}_controller.c"]
+    sources = sorted(set(sources))
+    render("Makefile.j2", "Makefile", sources=sources)
+    render("wrapper.py.j2", f"{model.name}.py")
+
+    layout = {
+        "inputs": ctrl.input_names,
+        "outputs": list(ctrl.output_names),
+        "telemetry": telemetry,
+        "dt": float(ctrl.dt),
+        "loops": [{"loop": s.loop, "prefix": s.prefix, "n_aug": s.na, "m": s.m, "augmented_state": s.aug_names,
+                   "inputs": s.u_names} for s in specs],
+        "c_sources": sources,
+        "cflags": CFLAGS,
+        "blend_alpha": {k: v for k, v in alphas.items() if v},
+        "plant": [f.name() for f in extra_funcs],
+    }
+    files = {p.name: file_sha256(p) for p in sorted(written)}
+    write_manifest(folder, model.name, src_hash, files, layout, casadi_version=ca.__version__)
+    return sorted(written + [folder / "manifest.json"])
+
+
+def generated_layout(folder: Path) -> dict:
+    return json.loads((folder / "manifest.json").read_text())
