@@ -1,0 +1,349 @@
+"""Boeing 747-100/200, clean configuration: the seed's reduced aero structure (eq. 2.33-2.44) on NASA CR-2144 data.
+
+Where the numbers come from (every one is cited in data.json):
+- mass, inertia, flight conditions: CR-2144 Table IX-3 (FC3-FC10 all have W = 636 636 lb);
+- derivatives: the dimensional body-axis tables IX-4 (longitudinal) and IX-8 (lateral, primed) of FC3-FC10, turned
+  here into non-dimensional stability-axis derivatives (``derive_fc``) and scheduled in Mach (``MachSchedule``);
+- the alpha shape (linear region + smooth stall break) of CL_basic and Cm_basic: a fit to the flaps-up Hanke curves;
+- engines: rounded JT9D-7 class thrust with a density lapse, approximate positions (stated as assumptions).
+
+Modelling choices (why):
+- CR-2144's alpha-dot derivatives (Z_wdot, M_wdot) are folded into CL_q, Cm_q (alpha_dot ~ q in the short period), so
+  the plant has no algebraic loop; this is the seed's structure (eq. 2.39, 2.43 have q terms only).
+- Mach schedule: piecewise cubic Hermite between the flight conditions. The alpha, q, control and lateral derivatives
+  have zero Mach slope at the nodes, the zero-alpha terms CL0, Cm0, CDp have the slope that reproduces CR-2144's speed
+  derivatives (X_u, Z_u, M_u), so linearising at a node recovers that FC's Table IX-4/IX-8 numbers. Two FCs at the same
+  Mach (FC4/FC6, FC7/FC9) are averaged; altitude (aeroelastic) differences at equal Mach are not modelled.
+- Cm0 is set so that the trim elevator is zero at each node (CR-2144 gives no trim elevator).
+- Drag: parabolic polar CD = CDp(M) + k(M) CLw^2 with k from CD_alpha (Table IX-4 X_w); thrust is speed independent, so
+  X_u is all aerodynamic; CD_M = 0 below M 0.66 separates CD from CD_M in X_u (no drag rise before M ~ 0.7), above it
+  the polar of the low-Mach nodes gives CD and X_u gives CD_M.
+- CG at the aerodynamic reference point (the seed's assumption, §2.3.1), so no moment transfer term.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ftgc_codegen.aircraft import rigid_body as rb
+from ftgc_codegen.aircraft.atmosphere import isa
+from ftgc_codegen.aircraft.base import Aircraft, InputSpec
+from ftgc_codegen.errors import DataFileError
+
+DATA_FILE = Path(__file__).with_name("data.json")
+FT = 0.3048
+LBF = 4.4482216152605
+LB = 0.45359237
+SLUGFT2 = 14.59390294 * FT**2
+DEG = math.pi / 180.0
+M_NO_DRAG_RISE = 0.66  # below this Mach CD_M = 0 is assumed when splitting X_u (see module docstring)
+
+
+def _v(entry: Any) -> Any:
+    return entry["value"] if isinstance(entry, dict) else entry
+
+
+def load_data(path: Path = DATA_FILE) -> dict[str, Any]:
+    """The model's data file (raw CR-2144 numbers with their sources)."""
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise DataFileError(f"cannot read the B747 data file {path}: {exc}") from exc
+
+
+def softplus(z: Any, k: float) -> Any:
+    """Smooth ramp ln(1 + e^(k z)) / k (the stall knee), written overflow-safe for floats and CasADi."""
+    if isinstance(z, (ca.SX, ca.MX, ca.DM)):
+        return (ca.fmax(k * z, 0) + ca.log1p(ca.exp(-ca.fabs(k * z)))) / k
+    return float(np.logaddexp(0.0, k * z)) / k
+
+
+class StallShapes:
+    """Normalised alpha shapes of CL_basic and Cm_basic from the Hanke flaps-up fits (slope 1 at low alpha)."""
+
+    def __init__(self, d: dict[str, Any]) -> None:
+        L, Mm = d["stall_fit_CL"], d["stall_fit_Cm"]
+        self.cl = {k: _v(v) for k, v in L.items()}
+        self.cm = {k: _v(v) for k, v in Mm.items()}
+        c = self.cl
+        self.r, self.a_s, self.k_l = c["r"], c["a_s_deg"] * DEG, c["k_per_deg"] / DEG
+        m = self.cm
+        self.e1, self.e2 = m["d1_per_deg"] / m["m1_per_deg"], m["d2_per_deg"] / m["m1_per_deg"]
+        self.a1, self.a2 = m["a1_deg"] * DEG, m["a2_deg"] * DEG
+        self.k1, self.k2 = m["k1_per_deg"] / DEG, m["k2_per_deg"] / DEG
+
+    def lift(self, a: Any) -> Any:
+        """S_L(alpha) [rad]: alpha, bent over to slope r past the stall (Hanke flaps-up fit)."""
+        return a - (1 - self.r) * softplus(a - self.a_s, self.k_l)
+
+    def lift_slope(self, a: float) -> float:
+        return 1 - (1 - self.r) / (1 + math.exp(-self.k_l * (a - self.a_s)))
+
+    def moment(self, a: Any) -> Any:
+        """S_m(alpha) [rad]: the Hanke flaps-up Cm shape divided by its low-alpha slope."""
+        return a + self.e1 * softplus(a - self.a1, self.k1) + self.e2 * softplus(a - self.a2, self.k2)
+
+    def moment_slope(self, a: float) -> float:
+        s = lambda z, k: 1 / (1 + math.exp(-k * z))  # noqa: E731
+        return 1 + self.e1 * s(a - self.a1, self.k1) + self.e2 * s(a - self.a2, self.k2)
+
+    def hanke_cl(self, a_deg: Any) -> Any:
+        """The fitted Hanke flaps-up CL curve itself (for the fit check)."""
+        c = self.cl
+        return c["c0"] + c["b_per_deg"] * (a_deg - (1 - c["r"]) * softplus(a_deg - c["a_s_deg"], c["k_per_deg"]))
+
+    def hanke_cm(self, a_deg: Any) -> Any:
+        m = self.cm
+        return (m["c0"] + m["m1_per_deg"] * a_deg + m["d1_per_deg"] * softplus(a_deg - m["a1_deg"], m["k1_per_deg"])
+                + m["d2_per_deg"] * softplus(a_deg - m["a2_deg"], m["k2_per_deg"]))
+
+
+def fc_condition(fc: dict[str, Any]) -> dict[str, float]:
+    """SI flight condition of a CR-2144 FC (Table IX-3) with ISA density (keeps q-bar consistent with the plant)."""
+    h = _v(fc["h_ft"]) * FT
+    V = _v(fc["VT_fps"]) * FT
+    _, _, rho, a = isa(h)
+    return {"h": h, "V": V, "rho": rho, "M": V / a, "qbar": 0.5 * rho * V**2, "alpha": _v(fc["alpha_deg"]) * DEG}
+
+
+def derive_fc(fc: dict[str, Any], geo: dict[str, float], mass: dict[str, float]) -> dict[str, float]:
+    """Non-dimensional stability-axis derivatives of one FC from CR-2144 Tables IX-4 and IX-8 (body axes)."""
+    L = {k: _v(v) for k, v in fc["long_body"].items()}
+    Y = {k: _v(v) for k, v in fc["lat_body_primed"].items()}
+    cond = fc_condition(fc)
+    V, q, a0, M = cond["V"], cond["qbar"], cond["alpha"], cond["M"]
+    m, Ix, Iy, Iz, Ixz = mass["m"], mass["Ix"], mass["Iy"], mass["Iz"], mass["Ixz"]
+    S, b, c = geo["S"], geo["b"], geo["c"]
+    qS = q * S
+    ca_, sa = math.cos(a0), math.sin(a0)
+    R = np.array([[ca_, sa], [-sa, ca_]])  # body (x, z) components -> stability components
+    # longitudinal, Table IX-4: per-mass (per-Iy) derivatives to SI, then rotated to stability axes
+    Db = np.array([[L["XU"], L["XW"]], [L["ZU"], L["ZW"]]])
+    Ds = R @ Db @ R.T
+    Mus, Mws = np.array([L["MU"], L["MW"]]) / FT @ R.T
+    Zq_s = ca_ * L["ZQ"] * FT
+    Zwd_s = ca_**2 * L["ZWD"]
+    Mwd_s = ca_ * L["MWD"] / FT
+    k1 = qS / (m * V)
+    out: dict[str, float] = {"M": M, "alpha": a0, "V": V, "h": cond["h"]}
+    # trim lift with the thrust component: T cos(a) = D, L + T sin(a) = W  (level flight, thrust on body x)
+    W = m * rb.G
+    # X_us = -k1 (2 CD + M CD_M)  [thrust speed independent]; CD_M = 0 below M_NO_DRAG_RISE
+    two_cd_plus = -Ds[0, 0] / k1
+    out["CDxu"] = two_cd_plus
+    out["CD"] = two_cd_plus / 2 if M < M_NO_DRAG_RISE else float("nan")  # high-Mach CD from the polar later
+    CD = out["CD"] if M < M_NO_DRAG_RISE else 0.0
+    out["CL"] = (W - CD * qS * math.tan(a0)) / qS
+    out["CL_a"] = -Ds[1, 1] / k1 - CD  # Z_ws = -k1 (CL_a + CD)
+    out["CD_a"] = out["CL"] - Ds[0, 1] / k1  # X_ws = k1 (CL - CD_a)
+    out["CL_M"] = (-Ds[1, 0] / k1 - 2 * out["CL"]) / M  # Z_us = -k1 (2 CL + M CL_M)
+    kM = qS * c / (Iy * V)
+    out["Cm_a"] = Mws / kM
+    out["Cm_M"] = Mus / kM / M  # M_us = kM (2 Cm + M Cm_M), aero Cm at trim ~ 0 (thrust moment small, see tests)
+    # q and alpha-dot terms, alpha-dot folded into q (module docstring)
+    out["Cm_q"] = (L["MQ"] + Mwd_s * V) * 2 * Iy * V / (qS * c**2)
+    out["CL_q"] = -(Zq_s + Zwd_s * V) * 2 * m * V / (qS * c)
+    out["CL_de"] = -(-sa * L["XDE"] + ca_ * L["ZDE"]) * FT * m / qS
+    out["Cm_de"] = L["MDE"] * Iy / (qS * c)
+    # lateral, Table IX-8: un-prime, dimensionalise, non-dimensionalise in body axes, rotate to stability axes
+    D = 1 - Ixz**2 / (Ix * Iz)
+    A = np.array([[1.0, Ixz / Ix], [Ixz / Iz, 1.0]])  # [L'; N'] D = A [L/Ix; N/Iz]
+    out["CY_b"] = Y["YB"] * FT * m / qS
+    out["CY_dr"] = Y["YDR"] * V * m / qS
+    nd = {"b": (1.0, "B"), "p": (2 * V / b, "P"), "r": (2 * V / b, "R"), "da": (1.0, "DA"), "dr": (1.0, "DR")}
+    body: dict[str, np.ndarray] = {}
+    for key, (scale, tag) in nd.items():
+        ln = np.linalg.solve(A, D * np.array([Y["L" + tag], Y["N" + tag]]))
+        body[key] = np.array([ln[0] * Ix, ln[1] * Iz]) * scale / (qS * b)  # [Cl_b, Cn_b]
+    for key in ("b", "da", "dr"):
+        out["Cl_" + key], out["Cn_" + key] = R @ body[key]  # eq. 2.37-2.38 inverted
+    Dr = np.column_stack([body["p"], body["r"]])
+    Drs = R @ Dr @ R.T  # stability-axis moments against stability-axis rates
+    out["Cl_p"], out["Cl_r"], out["Cn_p"], out["Cn_r"] = Drs[0, 0], Drs[0, 1], Drs[1, 0], Drs[1, 1]
+    return out
+
+
+class MachSchedule:
+    """Piecewise cubic Hermite in Mach through node values and slopes; linear extrapolation with the end slopes."""
+
+    def __init__(self, nodes: list[float], values: list[float], slopes: list[float] | None = None) -> None:
+        self.x = [float(v) for v in nodes]
+        self.y = [float(v) for v in values]
+        self.m = [float(v) for v in slopes] if slopes is not None else [0.0] * len(nodes)
+
+    def __call__(self, M: Any) -> Any:
+        x, y, m = self.x, self.y, self.m
+        sym = isinstance(M, (ca.SX, ca.MX))
+        res = y[-1] + m[-1] * (M - x[-1])
+        for i in range(len(x) - 2, -1, -1):
+            h = x[i + 1] - x[i]
+            t = (M - x[i]) / h
+            seg = ((2 * t**3 - 3 * t**2 + 1) * y[i] + (t**3 - 2 * t**2 + t) * h * m[i]
+                   + (-2 * t**3 + 3 * t**2) * y[i + 1] + (t**3 - t**2) * h * m[i + 1])
+            res = ca.if_else(M < x[i + 1], seg, res) if sym else (seg if M < x[i + 1] else res)
+        low = y[0] + m[0] * (M - x[0])
+        return ca.if_else(M < x[0], low, res) if sym else (low if M < x[0] else res)
+
+
+class B747(Aircraft):
+    """Boeing 747-100/200 (clean) on CR-2144 data; inputs throttle, elevator, aileron, rudder."""
+
+    name = "b747"
+    param_names = ("lam_elevator_in", "lam_elevator_out", "lam_aileron", "lam_rudder",
+                   "k_thrust_1", "k_thrust_2", "k_thrust_3", "k_thrust_4", "k_aero")
+    param_defaults = (1.0,) * 9
+    n_engines = 4
+
+    def __init__(self, data: dict[str, Any] | None = None) -> None:
+        d = data if data is not None else load_data()
+        self.data = d
+        g = d["geometry"]
+        self.S = _v(g["S_ft2"]) * FT**2
+        self.b = _v(g["b_ft"]) * FT
+        self.c = _v(g["cbar_ft"]) * FT
+        fc3 = d["flight_conditions"]["FC3"]
+        self.mass = _v(fc3["W_lb"]) * LB  # Table IX-3, FC3-FC10 share W and inertias
+        self.Ix, self.Iy = _v(fc3["Ix_slugft2"]) * SLUGFT2, _v(fc3["Iy_slugft2"]) * SLUGFT2
+        self.Iz, self.Ixz = _v(fc3["Iz_slugft2"]) * SLUGFT2, _v(fc3["Ixz_slugft2"]) * SLUGFT2
+        c = d["controls"]
+        lim = {k: [v * DEG for v in _v(c[k + "_deg"])] for k in ("elevator", "aileron", "rudder")}
+        self.inputs = (
+            InputSpec("throttle", "-", 0.0, 1.0, _v(c["throttle_rate_per_s"])),
+            InputSpec("elevator", "rad", *lim["elevator"], _v(c["elevator_rate_dps"]) * DEG),
+            InputSpec("aileron", "rad", *lim["aileron"], _v(c["aileron_rate_dps"]) * DEG),
+            InputSpec("rudder", "rad", *lim["rudder"], _v(c["rudder_rate_dps"]) * DEG),
+        )
+        self.ei_share = _v(c["elevator_inboard_share"])
+        e = d["engines"]
+        self.T_sl = _v(e["max_thrust_sl_lbf"]) * LBF
+        self.lapse = _v(e["density_lapse_exponent"])
+        self.engine_pos = [(x * FT, y * FT, z * FT) for x, y, z in zip(_v(e["x_ft"]), _v(e["y_ft"]), _v(e["z_ft"]))]
+        self.shapes = StallShapes(d)
+        self._build_schedules()
+
+    # ---- data reduction ----
+    def mass_dict(self) -> dict[str, float]:
+        return {"m": self.mass, "Ix": self.Ix, "Iy": self.Iy, "Iz": self.Iz, "Ixz": self.Ixz}
+
+    @cached_property
+    def fc_derivatives(self) -> dict[str, dict[str, float]]:
+        """Non-dimensional stability-axis derivatives per CR-2144 flight condition (FC3..FC10)."""
+        geo = {"S": self.S, "b": self.b, "c": self.c}
+        res = {n: derive_fc(fc, geo, self.mass_dict()) for n, fc in self.data["flight_conditions"].items()}
+        # parabolic polar CD = CDp + k CL^2 through the low-Mach nodes gives CD where X_u also holds CD_M
+        low = [r for r in res.values() if r["M"] < M_NO_DRAG_RISE]
+        for r in low:
+            r["k"] = r["CD_a"] / (2 * r["CL"] * r["CL_a"])
+        k_mean = float(np.mean([r["k"] for r in low]))
+        cdp_mean = float(np.mean([r["CD"] - r["k"] * r["CL"] ** 2 for r in low]))
+        for r in res.values():
+            if math.isnan(r["CD"]):
+                r["CD"] = cdp_mean + k_mean * r["CL"] ** 2
+                r["CL_a"] += -r["CD"]  # CL_a had CD = 0 subtracted; include it now
+                r["k"] = r["CD_a"] / (2 * r["CL"] * r["CL_a"])
+            r["CD_M"] = (r["CDxu"] - 2 * r["CD"]) / r["M"]
+        return res
+
+    def _build_schedules(self) -> None:
+        groups: dict[float, list[dict[str, float]]] = {}
+        for r in self.fc_derivatives.values():
+            groups.setdefault(round(r["M"], 2), []).append(r)
+        nodes = sorted(groups)
+        sh = self.shapes
+
+        def mean(key: str) -> list[float]:
+            return [float(np.mean([r[key] for r in groups[n]])) for n in nodes]
+
+        Mn = mean("M")
+        al = mean("alpha")
+        # coefficient of the alpha shape so that the local slope equals CR-2144's at the node alpha
+        cla = [v / sh.lift_slope(a) for v, a in zip(mean("CL_a"), al)]
+        cma = [v / sh.moment_slope(a) for v, a in zip(mean("Cm_a"), al)]
+        self.sched: dict[str, MachSchedule] = {}
+        S = self.sched
+        S["CL_a"] = MachSchedule(Mn, cla)
+        S["Cm_a"] = MachSchedule(Mn, cma)
+        CL = mean("CL")
+        S["CL0"] = MachSchedule(Mn, [c - k * sh.lift(a) for c, k, a in zip(CL, cla, al)], mean("CL_M"))
+        S["Cm0"] = MachSchedule(Mn, [-k * sh.moment(a) for k, a in zip(cma, al)], mean("Cm_M"))
+        kk = mean("k")
+        S["k"] = MachSchedule(Mn, kk)
+        S["CDp"] = MachSchedule(
+            Mn,
+            [cd - k * cl**2 for cd, k, cl in zip(mean("CD"), kk, CL)],
+            [cdm - 2 * k * cl * clm for cdm, k, cl, clm in zip(mean("CD_M"), kk, CL, mean("CL_M"))],
+        )
+        for key in ("CL_q", "Cm_q", "CL_de", "Cm_de", "CY_b", "CY_dr", "Cl_b", "Cl_p", "Cl_r", "Cl_da", "Cl_dr",
+                    "Cn_b", "Cn_p", "Cn_r", "Cn_da", "Cn_dr"):
+            S[key] = MachSchedule(Mn, mean(key))
+        self.mach_nodes = Mn
+
+    # ---- the model ----
+    def mass_properties(self, p: ca.SX) -> tuple[ca.SX, ca.SX]:
+        I = ca.SX(3, 3)
+        I[0, 0], I[1, 1], I[2, 2] = self.Ix, self.Iy, self.Iz
+        I[0, 2] = I[2, 0] = -self.Ixz  # eq. 2.10
+        return ca.SX(self.mass), I
+
+    def aero_coefficients(self, x: Any, u: Any, p: Any) -> dict[str, Any]:
+        """Stability-axis CL, CD, CY, Cl, Cm, Cn (eq. 2.39-2.44) before the aero uncertainty scale."""
+        Vt, al, be, p_, q_, r_, h = x[0], x[1], x[2], x[6], x[7], x[8], x[11]
+        _, _, _, a_snd = isa(h)
+        M = Vt / a_snd
+        S, sh = self.sched, self.shapes
+        lam_ei, lam_eo, lam_a, lam_r = p[0], p[1], p[2], p[3]
+        de, da, dr = u[1], u[2], u[3]
+        de_eff = (self.ei_share * lam_ei + (1 - self.ei_share) * lam_eo) * de  # eq. 2.48 per elevator pair
+        qh = q_ * self.c / (2 * Vt)
+        ps = (ca.cos(al) * p_ + ca.sin(al) * r_) * self.b / (2 * Vt)  # stability-axis rates
+        rs = (-ca.sin(al) * p_ + ca.cos(al) * r_) * self.b / (2 * Vt)
+        CLw = S["CL0"](M) + S["CL_a"](M) * sh.lift(al)  # CL_basic(alpha, M)
+        CL = CLw + S["CL_q"](M) * qh + S["CL_de"](M) * de_eff  # eq. 2.39
+        CD = S["CDp"](M) + S["k"](M) * CLw**2  # eq. 2.40 (polar form, see module docstring)
+        CY = S["CY_b"](M) * be + S["CY_dr"](M) * lam_r * dr  # eq. 2.41 (CY_p not in CR-2144: 0)
+        Cl = (S["Cl_b"](M) * be + S["Cl_p"](M) * ps + S["Cl_r"](M) * rs + S["Cl_da"](M) * lam_a * da
+              + S["Cl_dr"](M) * lam_r * dr)  # eq. 2.42
+        Cm = S["Cm0"](M) + S["Cm_a"](M) * sh.moment(al) + S["Cm_q"](M) * qh + S["Cm_de"](M) * de_eff  # eq. 2.43
+        Cn = (S["Cn_b"](M) * be + S["Cn_p"](M) * ps + S["Cn_r"](M) * rs + S["Cn_da"](M) * lam_a * da
+              + S["Cn_dr"](M) * lam_r * dr)  # eq. 2.44
+        return {"CL": CL, "CD": CD, "CY": CY, "Cl": Cl, "Cm": Cm, "Cn": Cn, "M": M}
+
+    def engine_thrust(self, x: Any, u: Any, p: Any) -> list[Any]:
+        """Thrust of each engine [N]: T_i = k_i throttle T_SL (rho/rho0)^n (data.json engines)."""
+        rho = isa(x[11])[2]
+        T = u[0] * self.T_sl * (rho / 1.225) ** self.lapse
+        return [p[4 + i] * T for i in range(self.n_engines)]
+
+    def forces_moments(self, x: ca.SX, u: ca.SX, p: ca.SX) -> tuple[ca.SX, ca.SX]:
+        C = self.aero_coefficients(x, u, p)
+        k_aero = p[8]
+        al = x[1]
+        rho = isa(x[11])[2]
+        qS = 0.5 * rho * x[0] ** 2 * self.S * k_aero
+        ca_, sa = ca.cos(al), ca.sin(al)
+        CX = -C["CD"] * ca_ + C["CL"] * sa  # eq. 2.33
+        CZ = -C["CD"] * sa - C["CL"] * ca_  # eq. 2.34
+        Clb = C["Cl"] * ca_ - C["Cn"] * sa  # eq. 2.37
+        Cnb = C["Cl"] * sa + C["Cn"] * ca_  # eq. 2.38
+        F = qS * ca.vertcat(CX, C["CY"], CZ)  # eq. 2.17-2.19 aero part
+        Mo = qS * ca.vertcat(self.b * Clb, self.c * C["Cm"], self.b * Cnb)  # eq. 2.20-2.22, CG at the ref point
+        for T, pos in zip(self.engine_thrust(x, u, p), self.engine_pos):
+            Fe, Me = rb.engine_force_moment(T, (1.0, 0.0, 0.0), pos, (0.0, 0.0, 0.0))
+            F, Mo = F + Fe, Mo + Me
+        return F, Mo
+
+    def stall_alpha(self) -> float:
+        """Angle of attack of the stall break (Hanke fit) [rad]; trims above it are refused."""
+        return self.shapes.a_s
+
+
+def make_aircraft() -> B747:
+    """The registry entry point."""
+    return B747()
