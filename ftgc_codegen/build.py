@@ -83,8 +83,8 @@ def compile_library(model: str, extra_flags: list[str] | None = None) -> tuple[P
            str(tmp), *srcs, "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
-        raise FtgcError(f"compiling generated/{model} failed: {proc.stderr.strip().splitlines()[0] if proc.stderr else ''}"
-                        f" (command: {' '.join(cmd[:8])} ...)")
+        first = proc.stderr.strip().splitlines()[0] if proc.stderr.strip() else ""
+        raise FtgcError(f"compiling generated/{model} failed: {first} (command: {' '.join(cmd[:8])} ...)")
     os.replace(tmp, lib)  # atomic: a half-written library is never loaded
     return lib, True
 
@@ -99,6 +99,12 @@ def build(model: str, force: bool = False) -> BuildResult:
 
 
 def check_generated(model: str) -> None:
+    folder = generated_dir(model)
+    if folder.exists():
+        try:
+            verify_files(folder, read_manifest(folder))  # a hand edit gets its own message
+        except FtgcError as exc:
+            raise StaleGenerated(str(exc)) from None
     diffs = diff_generated(model)
     if diffs:
         raise StaleGenerated(f"{diffs[0]}" + (f" (and {len(diffs) - 1} more)" if len(diffs) > 1 else "")

@@ -95,7 +95,10 @@ def _as_sx_matrix(v: ArrayLike, shape: tuple[int, int], what: str, loop: str) ->
         m = v
     else:
         arr = np.atleast_1d(np.asarray(v, dtype=float))
-        if arr.ndim == 1 and shape[0] == shape[1] and arr.size == shape[0]:
+        if arr.ndim == 1 and shape[0] == shape[1] and shape[0] > 1:
+            if arr.size != shape[0]:
+                raise ModelDefinitionError(f"loop '{loop}': {what} must be {shape[0]}x{shape[1]} "
+                                           f"(or {shape[0]} diagonal weights), got {arr.size} diagonal weights")
             arr = np.diag(arr)  # a vector of weights means diag(...)
         if arr.ndim == 1 and shape[1] == 1:
             arr = arr.reshape(-1, 1)

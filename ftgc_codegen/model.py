@@ -30,7 +30,8 @@ class Stage:
         for what, e, k in (("x", self.x, loop.n), ("ref", self.ref, loop.n_i), ("theta", self.theta,
                            len(loop.theta)), ("setpoint", self.setpoint, loop.n)):
             if e.numel() != k:
-                raise ModelDefinitionError(f"stage of loop '{loop.name}': {what} must have {k} entries, got {e.numel()}")
+                raise ModelDefinitionError(
+                    f"stage of loop '{loop.name}': {what} must have {k} entries, got {e.numel()}")
         self.u = ca.vertcat(*[ca.SX.sym(f"{loop.name}.{n}") for n in loop.u_names])
 
 

@@ -101,5 +101,22 @@ def is_zero(exprs: list[sp.Expr], timeout_ops: int = 4000) -> bool | None:
             continue
         s = sp.simplify(sp.expand_trig(s))
         if s != 0:
-            return None if s.free_symbols else False
+            return False if _nonzero_somewhere(s) else None
     return True
+
+
+def _nonzero_somewhere(e: sp.Expr, tries: int = 5) -> bool:
+    """Evaluate at random points to 50 digits: a clearly non-zero value refutes identity with zero."""
+    import random
+
+    rnd = random.Random(0)
+    syms = sorted(e.free_symbols, key=str)
+    for _ in range(tries):
+        pt = {s: sp.Rational(rnd.randint(-900, 900), 1000) for s in syms}
+        try:
+            v = complex(sp.N(e.subs(pt), 50))
+        except (TypeError, ValueError, ZeroDivisionError):
+            continue
+        if abs(v) > 1e-30:
+            return True
+    return False

@@ -28,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
             "controller_outputs": list(m.controller.output_names) if m.controller else [],
         })
     try:
-        from ..scenarios import scenario_names  # type: ignore[attr-defined]
+        from ..scenarios import scenario_names
 
         doc["scenarios"] = scenario_names()
     except ImportError:

@@ -1,0 +1,54 @@
+"""ftgc-gen sim NAME: run a named scenario and write timeseries.csv, metrics.json, run.json and plots."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from ..errors import FtgcError
+
+HELP = "run a named scenario; writes the time series (CSV), plots (PNG) and metrics.json into --out"
+
+
+def _positive(v: str) -> float:
+    try:
+        f = float(v)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got '{v}'") from None
+    if not f > 0:
+        raise argparse.ArgumentTypeError(f"duration must be > 0 s, got {v}")
+    return f
+
+
+def configure(p: argparse.ArgumentParser) -> None:
+    p.add_argument("name", nargs="?", help="scenario name (omit with --list)")
+    p.add_argument("--out", type=Path, help="output folder (default out/<name>)")
+    p.add_argument("--duration", type=_positive, help="simulated seconds (default: the scenario's)")
+    p.add_argument("--list", action="store_true", help="list scenarios")
+    p.add_argument("--json", action="store_true", help="print the metrics as one JSON document")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..scenarios import get_scenario, scenario_names
+    from ..scenarios.base import write_outputs
+
+    if args.list or not args.name:
+        if not args.list:
+            raise FtgcError(f"give a scenario name; scenarios: {', '.join(scenario_names())}")
+        for n in scenario_names():
+            print(n)
+        return 0
+    s = get_scenario(args.name)
+    duration = args.duration or s.duration_s
+    res = s.run(duration_s=duration)
+    out = args.out or Path("out") / s.name
+    files = write_outputs(s, res, out, {"duration_s": duration})
+    if args.json:
+        print(json.dumps({"scenario": s.name, "out": str(out), "metrics": res.metrics}, indent=2))
+    else:
+        print(f"{s.name}: {s.description}")
+        for k, v in res.metrics.items():
+            print(f"  {k:<34} {v:.6g}" if isinstance(v, float) else f"  {k:<34} {v}")
+        print("wrote " + ", ".join(str(f) for f in files))
+    return 0

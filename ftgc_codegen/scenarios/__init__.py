@@ -1,0 +1,8 @@
+"""Named scenarios: `ftgc-gen sim NAME` runs one and writes its time series, plots and metrics."""
+
+from __future__ import annotations
+
+from . import reference  # noqa: F401  (registers the reference scenarios)
+from .base import SCENARIOS, Scenario, SimResult, get_scenario, scenario_names
+
+__all__ = ["SCENARIOS", "Scenario", "SimResult", "get_scenario", "scenario_names"]

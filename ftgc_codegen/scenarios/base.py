@@ -1,0 +1,84 @@
+"""Scenario registry and the outputs every run writes: timeseries.csv, metrics.json, run.json, plots (PNG)."""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import FtgcError
+
+
+@dataclass
+class SimResult:
+    """Time series (name -> array, units in the names), metrics and figure specs of one run."""
+
+    series: dict[str, np.ndarray]
+    metrics: dict
+    figures: list[dict] = field(default_factory=list)  # {"file", "title", "y": [names], "ylabel"}
+
+
+@dataclass
+class Scenario:
+    name: str
+    description: str
+    run: Callable[..., SimResult]
+    duration_s: float
+    seed_figures: str = ""
+
+
+SCENARIOS: dict[str, Scenario] = {}
+
+
+def register(s: Scenario) -> Scenario:
+    SCENARIOS[s.name] = s
+    return s
+
+
+def scenario_names() -> list[str]:
+    return sorted(SCENARIOS)
+
+
+def get_scenario(name: str) -> Scenario:
+    if name not in SCENARIOS:
+        raise FtgcError(f"unknown scenario '{name}'; scenarios: {', '.join(scenario_names())}")
+    return SCENARIOS[name]
+
+
+def write_outputs(s: Scenario, res: SimResult, out: Path, params: dict) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    names = list(res.series)
+    n = len(res.series[names[0]])
+    with open(out / "timeseries.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(names)
+        for k in range(n):
+            w.writerow([f"{res.series[c][k]:.10g}" for c in names])
+    (out / "metrics.json").write_text(json.dumps(res.metrics, indent=2, sort_keys=True) + "\n")
+    (out / "run.json").write_text(json.dumps({"scenario": s.name, "params": params}, indent=2) + "\n")
+    written = [out / "timeseries.csv", out / "metrics.json", out / "run.json"]
+    t = res.series["t_s"]
+    for fig_spec in res.figures:
+        fig, ax = plt.subplots(figsize=(7, 3.6))
+        for y in fig_spec["y"]:
+            ax.plot(t, res.series[y], label=y, linestyle="--" if "cmd" in y or "ref" in y else "-")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel(fig_spec["ylabel"])
+        ax.set_title(fig_spec["title"])
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+        fig.tight_layout()
+        p = out / fig_spec["file"]
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        written.append(p)
+    return written

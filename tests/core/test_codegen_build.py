@@ -1,0 +1,95 @@
+"""generate -> build -> load: determinism, staleness gate, refusal of edited or mismatched artefacts."""
+
+import filecmp
+import shutil
+import subprocess
+
+import pytest
+
+from ftgc_codegen.build import diff_generated
+from ftgc_codegen.codegen import generate
+from ftgc_codegen.errors import ManifestMismatch
+from ftgc_codegen.registry import load_model, model_names
+
+from .repo_copy import make_copy, run_cli
+
+
+def test_two_generations_are_byte_identical(tmp_path):
+    m = load_model("ref_servo")
+    a = generate(m, tmp_path / "a" / "ref_servo")
+    b = generate(m, tmp_path / "b" / "ref_servo")
+    assert [p.name for p in a] == [p.name for p in b]
+    for pa, pb in zip(a, b):
+        assert filecmp.cmp(pa, pb, shallow=False), pa.name
+
+
+@pytest.mark.parametrize("model", model_names())
+def test_committed_generated_folder_is_current(model):
+    assert diff_generated(model) == []
+
+
+def test_generated_c_compiles_warning_free_with_werror(tmp_path):
+    folder = generate(load_model("ref_blend"), tmp_path / "ref_blend")[0].parent
+    srcs = sorted(str(p) for p in folder.glob("*.c"))
+    cmd = ["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-c", *srcs]
+    p = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+
+
+@pytest.fixture()
+def repo(tmp_path):
+    return make_copy(tmp_path)
+
+
+def test_build_check_fails_after_a_model_change_and_passes_after_rebuild(repo):
+    assert run_cli(repo, "build", "--check", "ref_servo").returncode == 0
+    mf = repo / "models" / "ref_servo" / "model.py"
+    mf.write_text(mf.read_text().replace("W2, C, B = 4.0, 0.5, 2.0", "W2, C, B = 4.0, 0.6, 2.0"))
+    p = run_cli(repo, "build", "--check", "ref_servo")
+    assert p.returncode == 1
+    assert "generated/ref_servo/ref_servo_casadi.c differs from what models/ and templates/ produce" in p.stderr
+    assert "run `ftgc-gen build ref_servo`" in p.stderr
+    assert run_cli(repo, "build", "ref_servo").returncode == 0
+    assert run_cli(repo, "build", "--check", "ref_servo").returncode == 0
+
+
+def test_hand_edited_generated_file_is_refused(repo):
+    c = repo / "generated" / "ref_scalar" / "ref_scalar_controller.c"
+    c.write_text(c.read_text().replace("acc -= ", "acc += "))
+    from ftgc_codegen import manifest
+
+    doc = manifest.read_manifest(c.parent)
+    with pytest.raises(ManifestMismatch, match="ref_scalar_controller.c differs from manifest.json"):
+        manifest.verify_files(c.parent, doc)
+    b = run_cli(repo, "build", "--check", "ref_scalar")
+    assert b.returncode == 1 and "ref_scalar_controller.c differs" in b.stderr
+
+
+def test_library_from_other_sources_is_refused(repo):
+    assert run_cli(repo, "build", "ref_scalar").returncode == 0
+    old = next((repo / "build" / "ref_scalar").glob("*.so"))
+    mf = repo / "models" / "ref_scalar" / "model.py"
+    mf.write_text(mf.read_text().replace("Q_WEIGHT = 1.0", "Q_WEIGHT = 2.0"))
+    assert run_cli(repo, "build", "ref_scalar").returncode == 0
+    new = [p for p in (repo / "build" / "ref_scalar").glob("*.so") if p != old]
+    assert len(new) == 1 and new[0].name != old.name  # content-hash names: never confused
+    shutil.copy2(old, new[0])  # someone drops a stale library in place
+    code = "from ftgc_codegen import load_controller\nload_controller('ref_scalar')\n"
+    import os
+    import sys
+
+    p = subprocess.run([sys.executable, "-c", code], cwd=repo, capture_output=True, text=True,
+                       env=dict(os.environ, PYTHONPATH=str(repo)))
+    assert p.returncode != 0 and "was built from other sources" in p.stderr
+
+
+def test_stale_generated_folder_is_refused_at_load(repo):
+    mf = repo / "models" / "ref_scalar" / "model.py"
+    mf.write_text(mf.read_text().replace("R_WEIGHT = 1.0", "R_WEIGHT = 3.0"))
+    import os
+    import sys
+
+    code = "from ftgc_codegen import load_controller\nload_controller('ref_scalar')\n"
+    p = subprocess.run([sys.executable, "-c", code], cwd=repo, capture_output=True, text=True,
+                       env=dict(os.environ, PYTHONPATH=str(repo)))
+    assert p.returncode != 0 and "generated/ref_scalar is stale" in p.stderr
