@@ -55,8 +55,11 @@ def diff_generated(model: str) -> list[str]:
         b = {p.name for p in fresh.iterdir() if p.is_file()}
         diffs = [f"generated/{model}/{n} would be created" for n in sorted(b - a)]
         diffs += [f"generated/{model}/{n} is not produced any more" for n in sorted(a - b)]
-        diffs += [f"generated/{model}/{n} differs from what models/ and templates/ produce"
-                  for n in sorted(a & b) if not filecmp.cmp(current / n, fresh / n, shallow=False)]
+        # C sources first: they are what changed; headers, wrapper and manifest follow from their hashes
+        order = {".c": 0, ".h": 1, ".json": 3}
+        changed = sorted((n for n in a & b if not filecmp.cmp(current / n, fresh / n, shallow=False)),
+                         key=lambda n: (order.get(Path(n).suffix, 2), n))
+        diffs += [f"generated/{model}/{n} differs from what models/ and templates/ produce" for n in changed]
     return diffs
 
 

@@ -1,0 +1,242 @@
+"""Timing of the generated CARE solver (templates/riccati.*.j2).
+
+For n = 4 and n = 7 (m = 3) a drifting sequence A_k (about 1e-3 relative
+change per step) is solved
+  * inside C (a timing loop compiled only for this benchmark, clock_gettime
+    around every call): warm steps (Newton-Kleinman from the previous gain)
+    and cold steps (workspace re-initialised before every call),
+  * per call from Python through ctypes (warm),
+  * with scipy.linalg.solve_continuous_are and slycot.sb02md on the same
+    sequence.
+Prints medians and min/max in microseconds.
+
+    ftgc-gen bench [--steps 400] [--native] [--out DIR]   (or: make bench)
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import scipy.linalg as sl
+
+from .riccati_standalone import CFLAGS, build, care_residual, prefix_for
+
+BENCH_C = """
+#define _POSIX_C_SOURCE 199309L
+#include <string.h>
+#include <time.h>
+#include "{p}_riccati.h"
+
+static double {p}_now(void)
+{{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec * 1e9 + (double)t.tv_nsec;
+}}
+
+/* Solve the sequence As[k] (k < nsteps, each N*N column-major).  mode 0: warm
+ * (one workspace through the sequence, first call cold); mode 1: cold
+ * (workspace re-initialised before every call, init not timed).  Per-call
+ * times in ns into times[], total loop time returned (ns). */
+double {p}_bench(const double *As, int nsteps, const double *B, const double *Q, const double *R,
+                 {p}_care_ws *ws, int mode, double *times, int *status, int *iters)
+{{
+    int k;
+    double t0, t1, total = 0.0;
+    {p}_care_init(ws);
+    for (k = 0; k < nsteps; k++) {{
+        if (mode == 1)
+            {p}_care_init(ws);
+        t0 = {p}_now();
+        status[k] = {p}_care_step(As + (long)k * {P}_N * {P}_N, B, Q, R, ws);
+        t1 = {p}_now();
+        times[k] = t1 - t0;
+        iters[k] = ws->iterations;
+        total += t1 - t0;
+    }}
+    return total;
+}}
+
+/* Warm steps only, one clock_gettime pair around the whole loop: mean ns per call. */
+double {p}_bench_loop(const double *As, int nsteps, const double *B, const double *Q, const double *R,
+                      {p}_care_ws *ws)
+{{
+    int k;
+    double t0;
+    {p}_care_init(ws);
+    (void){p}_care_step(As, B, Q, R, ws);
+    t0 = {p}_now();
+    for (k = 1; k < nsteps; k++)
+        (void){p}_care_step(As + (long)k * {P}_N * {P}_N, B, Q, R, ws);
+    return ({p}_now() - t0) / (double)(nsteps - 1);
+}}
+"""
+
+
+def drifting_sequence(n, m, steps, seed, rel=1e-3):
+    rng = np.random.default_rng(seed)
+    A0 = rng.standard_normal((n, n))
+    B = rng.standard_normal((n, m))
+    Q = np.eye(n)
+    R = np.eye(m)
+    As = [A0]
+    for _ in range(steps - 1):
+        E = rng.standard_normal((n, n))
+        As.append(As[-1] + rel * np.linalg.norm(As[-1]) * E / np.linalg.norm(E))
+    return As, B, Q, R
+
+
+def stats(x):
+    x = np.asarray(x, dtype=float)
+    return np.median(x), x.min(), x.max()
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--steps", type=int, default=400)
+    ap.add_argument("--repeat", type=int, default=5, help="repetitions of the C sequence (best median kept)")
+    ap.add_argument("--native", action="store_true", help="also build with -O3 -march=native")
+    ap.add_argument("--out", type=Path, help="write bench.json here")
+    ap.add_argument("--json", action="store_true", help="print one JSON document instead of the table")
+    args = ap.parse_args(argv)
+
+    try:
+        import slycot
+    except ImportError:  # pragma: no cover
+        slycot = None
+
+    dims = [(4, 3), (7, 3)]
+    builds = [("-O2", CFLAGS)]
+    if args.native:
+        builds.append(("-O3 -march=native", [f if f != "-O2" else "-O3" for f in CFLAGS] + ["-march=native"]))
+    rows = []
+    for label, flags in builds:
+        extra = {f"bench_{prefix_for(n, m)}.c": BENCH_C.format(p=prefix_for(n, m), P=prefix_for(n, m).upper())
+                 for n, m in dims}
+        lib = build(dims, extra_sources=extra, cflags=flags)
+        for n, m in dims:
+            p = prefix_for(n, m)
+            s = lib.solver(n, m)
+            As, B, Q, R = drifting_sequence(n, m, args.steps, seed=n)
+            Aall = np.concatenate([np.asfortranarray(A).ravel(order="F") for A in As])
+            Bf, Qf, Rf = (np.asfortranarray(x) for x in (B, Q, R))
+            dp = ctypes.POINTER(ctypes.c_double)
+            fn = getattr(s.lib, f"{p}_bench")
+            fn.argtypes = [dp, ctypes.c_int, dp, dp, dp, ctypes.c_void_p, ctypes.c_int, dp,
+                           ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_int)]
+            fn.restype = ctypes.c_double
+            fl = getattr(s.lib, f"{p}_bench_loop")
+            fl.argtypes = [dp, ctypes.c_int, dp, dp, dp, ctypes.c_void_p]
+            fl.restype = ctypes.c_double
+            ws = s.new_ws()
+            c = lambda a, dp=dp: a.ctypes.data_as(dp)  # noqa: E731
+            res = {}
+            for mode, name in ((0, "warm"), (1, "cold")):
+                best = None
+                for _ in range(args.repeat):
+                    t = np.zeros(args.steps)
+                    st = np.zeros(args.steps, dtype=np.intc)
+                    it = np.zeros(args.steps, dtype=np.intc)
+                    fn(c(Aall), args.steps, c(Bf), c(Qf), c(Rf), ws.ptr, mode, c(t),
+                       st.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
+                       it.ctypes.data_as(ctypes.POINTER(ctypes.c_int)))
+                    tt = t[1:] if mode == 0 else t  # first warm-mode call is a cold start
+                    ss = st[1:] if mode == 0 else st
+                    ii = it[1:] if mode == 0 else it
+                    if best is None or np.median(tt) < np.median(best[0]):
+                        best = (tt / 1e3, ss, ii)
+                res[name] = best
+                bad = int(np.sum(best[1] < 0))
+                rows.append((label, n, m, f"C {name} (per call)", *stats(best[0]),
+                             f"iters mean {best[2].mean():.2f}, status<0: {bad}"))
+            loop = min(fl(c(Aall), args.steps, c(Bf), c(Qf), c(Rf), ws.ptr) for _ in range(args.repeat)) / 1e3
+            rows.append((label, n, m, "C warm (loop mean)", loop, loop, loop, ""))
+            if label != "-O2":
+                continue
+            # Python per call (warm)
+            ws = s.new_ws()
+            s.care(As[0], B, Q, R, ws)
+            tp = []
+            for A in As[1:]:
+                t0 = time.perf_counter()
+                s.care(A, B, Q, R, ws)
+                tp.append((time.perf_counter() - t0) * 1e6)
+            rows.append((label, n, m, "ctypes warm (per call)", *stats(tp), "incl. numpy/ctypes overhead"))
+            # scipy
+            tsc, dev = [], []
+            ws = s.new_ws()
+            for A in As:
+                t0 = time.perf_counter()
+                Ps = sl.solve_continuous_are(A, B, Q, R)
+                tsc.append((time.perf_counter() - t0) * 1e6)
+                s.care(A, B, Q, R, ws)
+                dev.append(np.linalg.norm(ws.P - Ps) / np.linalg.norm(Ps))
+            rows.append(("python", n, m, "scipy solve_continuous_are", *stats(tsc),
+                         f"max ||P-P_scipy||/||P_scipy|| {max(dev):.1e}"))
+            if slycot is not None:
+                tsy = []
+                G = B @ np.linalg.solve(R, B.T)
+                for A in As:
+                    t0 = time.perf_counter()
+                    out = slycot.sb02md(n, A, G, Q, "C")
+                    tsy.append((time.perf_counter() - t0) * 1e6)
+                rows.append(("python", n, m, "slycot sb02md (G given)", *stats(tsy),
+                             f"resid {care_residual(As[-1], B, Q, R, out[0]):.1e}"))
+            wm = np.median(res["warm"][0])
+            rows.append(("ratio", n, m, "scipy / C warm", np.median(tsc) / wm, np.nan, np.nan, ""))
+            if slycot is not None:
+                rows.append(("ratio", n, m, "slycot / C warm", np.median(tsy) / wm, np.nan, np.nan, ""))
+
+    machine = _machine()
+    doc = {"machine": machine, "steps": args.steps, "rows": [
+        {"build": label, "n": n, "m": m, "what": what, "median": _num(med), "min": _num(lo), "max": _num(hi),
+         "unit": "ratio" if label == "ratio" else "us", "note": note} for label, n, m, what, med, lo, hi, note in rows]}
+    if args.out:
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "bench.json").write_text(json.dumps(doc, indent=2) + "\n")
+    if args.json:
+        print(json.dumps(doc, indent=2))
+        return doc
+    print(f"machine: {machine['cpu']}, {machine['cores']} cores, load average {machine['loadavg']}")
+    print(f"drifting sequences: {args.steps} steps, ~1e-3 relative change of A per step, Q = I, R = I")
+    print(f"{'build':<18} {'n':>2} {'m':>2}  {'what':<28} {'median':>10} {'min':>10} {'max':>10}  note")
+    for label, n, m, what, med, lo, hi, note in rows:
+        unit = "x" if label == "ratio" else "us"
+
+        def f(v: float) -> str:
+            return f"{v:10.2f}" if np.isfinite(v) else f"{'':>10}"
+
+        print(f"{label:<18} {n:>2} {m:>2}  {what:<28} {f(med)} {f(lo)} {f(hi)}  [{unit}] {note}")
+    return doc
+
+
+def _num(v: float) -> float | None:
+    return float(v) if np.isfinite(v) else None
+
+
+def _machine() -> dict:
+    import os
+    import platform
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        load = os.getloadavg()
+    except OSError:
+        load = (float("nan"),) * 3
+    return {"cpu": cpu, "cores": os.cpu_count(), "loadavg": [round(x, 2) for x in load]}
+
+
+if __name__ == "__main__":
+    main()

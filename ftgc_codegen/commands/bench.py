@@ -1,0 +1,30 @@
+"""ftgc-gen bench: the Riccati step in C (warm, cold, per call from Python) beside SciPy and slycot."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+HELP = "benchmark the generated Riccati step against scipy and slycot on the same drifting sequence"
+
+
+def configure(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--steps", type=int, default=400, help="length of the drifting sequence")
+    p.add_argument("--repeat", type=int, default=5, help="repetitions of the C sequence (best median kept)")
+    p.add_argument("--native", action="store_true", help="also build with -O3 -march=native")
+    p.add_argument("--out", type=Path, help="write bench.json into this folder")
+    p.add_argument("--json", action="store_true", help="print one JSON document")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..bench import main
+
+    argv = ["--steps", str(args.steps), "--repeat", str(args.repeat)]
+    if args.native:
+        argv.append("--native")
+    if args.out:
+        argv += ["--out", str(args.out)]
+    if args.json:
+        argv.append("--json")
+    main(argv)
+    return 0
