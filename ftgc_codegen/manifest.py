@@ -23,10 +23,11 @@ def file_sha256(path: Path) -> str:
 
 def input_files(model: str) -> list[Path]:
     pkg = paths.ROOT / "ftgc_codegen"
-    files = [pkg / n for n in GENERATOR_SOURCES]
-    files += sorted((pkg / "aircraft").rglob("*.py"))
-    files += sorted(paths.TEMPLATES.glob("*.j2"))
     mdir = paths.MODELS / model
+    files = [pkg / n for n in GENERATOR_SOURCES]
+    if (mdir / "aircraft.py").exists():  # the shared 6-DOF library shapes only aircraft models' code
+        files += sorted(p for p in (pkg / "aircraft").rglob("*.py") if "__pycache__" not in p.parts)
+    files += sorted(paths.TEMPLATES.glob("*.j2"))
     files += sorted(p for p in mdir.rglob("*") if p.is_file() and p.suffix in (".py", ".json")
                     and "__pycache__" not in p.parts)
     return [f for f in files if f.exists()]

@@ -9,7 +9,7 @@ Outputs : u1, u2
 """
 
 MODEL = "ref_blend"
-SOURCE_HASH = "b6d78062f5648b21435701ae3ef99bc60988f3af73373c0b88836f85a924ef6c"
+SOURCE_HASH = "41938eb3fd82d5a5b4ba749fc740aa47175c3a5e16bd2a5696503ddd1a1e8e95"
 DT = 0.01
 INPUTS = ['x1', 'x2', 'x3']
 OUTPUTS = ['u1', 'u2']

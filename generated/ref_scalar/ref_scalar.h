@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SCALAR_N_OUT 1
 #define REF_SCALAR_N_TEL 6
 #define REF_SCALAR_N_STAGES 1
-#define REF_SCALAR_SOURCE_HASH "e5c6b98da9cd7eaa8d8b56802c08a3a437b8f8ea83b05afaf91e8a84c13a8476"
+#define REF_SCALAR_SOURCE_HASH "8e1ed550816ebdbacc07f65418cc11c3d935e83a0f78a1e6e4f2fce5b1e7a9a1"
 
 /* loop "cubic": augmented state [x], inputs [u] */
 typedef struct {

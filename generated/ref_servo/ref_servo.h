@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SERVO_N_OUT 1
 #define REF_SERVO_N_TEL 6
 #define REF_SERVO_N_STAGES 1
-#define REF_SERVO_SOURCE_HASH "c33979b297df7e3a16b0660a16b6a1ac234db94d8c11c90ec6aa324bbd1addb7"
+#define REF_SERVO_SOURCE_HASH "ca9e892e0a5218a294085f09991d9b97d8c74504f7e670b5f2cae96fa52fa86c"
 
 /* loop "pitch": augmented state [int_theta, theta, q, z], inputs [u] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_servo"
-SOURCE_HASH = "c33979b297df7e3a16b0660a16b6a1ac234db94d8c11c90ec6aa324bbd1addb7"
+SOURCE_HASH = "ca9e892e0a5218a294085f09991d9b97d8c74504f7e670b5f2cae96fa52fa86c"
 DT = 0.005
 INPUTS = ['theta', 'q', 'ref_theta', 'd']
 OUTPUTS = ['u']
