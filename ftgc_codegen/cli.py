@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from .errors import FtgcError
@@ -46,6 +47,13 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("ftgc-gen: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # a defect, not a user error: one line, the traceback on request
+        if os.environ.get("FTGC_DEBUG"):
+            raise
+        first = str(exc).splitlines()[0] if str(exc) else ""
+        print(f"ftgc-gen {args.command}: internal error: {type(exc).__name__}: {first} "
+              "(set FTGC_DEBUG=1 for the traceback, and please report it)", file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":

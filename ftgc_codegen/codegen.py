@@ -39,6 +39,7 @@ class StageSpec:
     track_idx: list[int]
     u_lo: list[str]
     u_hi: list[str]
+    u_rate: list[str]
     su_offset: int
     glue_fn: str
     sdc_fn: str
@@ -101,12 +102,64 @@ def _casadi_functions(model: Model, ctrl: Controller, alphas: dict[str, dict[str
         specs.append(StageSpec(
             loop=lp.name, prefix=prefix, n=lp.n, m=lp.m, ni=lp.n_i, nt=len(lp.theta), na=lp.na, bias=lp.bias,
             z0=lp.z0, track_idx=lp.track_idx, u_lo=[_c_double(v) for v in lp.u_lo],
-            u_hi=[_c_double(v) for v in lp.u_hi], su_offset=off, glue_fn=glue.name(), sdc_fn=sdc_fn.name(),
+            u_hi=[_c_double(v) for v in lp.u_hi], u_rate=[_c_double(v) for v in lp.u_rate], su_offset=off,
+            glue_fn=glue.name(), sdc_fn=sdc_fn.name(),
             aug_names=lp.augmented_names, u_names=lp.u_names))
         off += lp.m
     out_fn = ca.Function(f"{model.name}_output", [inp, su], [ctrl.outputs], ["in", "stage_u"], ["out"])
     funcs.append(out_fn)
     return funcs, specs, out_fn, off
+
+
+def plant_functions(model: Model) -> tuple[list[ca.Function], dict]:
+    """f(x, u, p[, runtime]) and one RK4 step rk4(x, u, p, dt[, runtime]) of the model's aircraft, as CasADi.
+
+    Run-time inputs (e.g. GTM's NASA tables) stay inputs of the generated C, so no table value is embedded.
+    """
+    from .aircraft.rigid_body import state_derivative
+
+    ac = model.plant
+    x = ca.SX.sym("x", 12)
+    u = ca.SX.sym("u", len(ac.inputs))
+    p = ca.SX.sym("p", len(ac.param_names))
+    dt = ca.SX.sym("dt")
+    runtime = list(getattr(ac, "runtime_inputs", ()))
+    rt_syms = [r.symbol for r in runtime]
+    xdot = state_derivative(ac, x, u, p)
+    names = [r.name for r in runtime]
+    f = ca.Function(f"{model.name}_plant_xdot", [x, u, p, *rt_syms], [xdot], ["x", "u", "p", *names], ["xdot"])
+
+    # RK4 over MX so the generated step calls f four times instead of inlining it
+    mx = [ca.MX.sym(n, a.sparsity()) for n, a in zip(("x", "u", "p", "dt"), (x, u, p, dt))]
+    mrt = [ca.MX.sym(r.name, r.symbol.sparsity()) for r in runtime]
+    xm, um, pm, dtm = mx
+
+    def fx(xx: ca.MX) -> ca.MX:
+        return f(xx, um, pm, *mrt)
+
+    k1 = fx(xm)  # classical RK4
+    k2 = fx(xm + 0.5 * dtm * k1)
+    k3 = fx(xm + 0.5 * dtm * k2)
+    k4 = fx(xm + dtm * k3)
+    x_next = xm + dtm / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    rk4 = ca.Function(f"{model.name}_plant_rk4", [*mx, *mrt], [x_next],
+                      ["x", "u", "p", "dt", *[r.name for r in runtime]], ["x_next"])
+    from .aircraft.base import STATE_NAMES
+
+    info = {"states": list(STATE_NAMES), "inputs": list(ac.input_names), "params": list(ac.param_names),
+            "param_defaults": [float(v) for v in ac.param_defaults], "runtime": [r.name for r in runtime],
+            "f": f.name(), "rk4": rk4.name()}
+    return [f, rk4], info
+
+
+def _work(funcs: list[ca.Function]) -> dict[str, int]:
+    work = {"arg": 1, "res": 1, "iw": 1, "w": 1}
+    for f in funcs:
+        work["arg"] = max(work["arg"], f.sz_arg())
+        work["res"] = max(work["res"], f.sz_res())
+        work["iw"] = max(work["iw"], f.sz_iw())
+        work["w"] = max(work["w"], f.sz_w())
+    return work
 
 
 def generate(model: Model, folder: Path) -> list[Path]:
@@ -115,68 +168,74 @@ def generate(model: Model, folder: Path) -> list[Path]:
     for old in folder.iterdir():
         if old.is_file():
             old.unlink()
-    ctrl = model.controller or Controller.single(model.loops[0])
-    alphas = {lp.name: blend_weights(lp) for lp in model.loops}
-    funcs, specs, out_fn, n_su = _casadi_functions(model, ctrl, alphas)
+    has_ctrl = bool(model.loops) or model.controller is not None
+    funcs: list[ca.Function] = []
+    specs: list[StageSpec] = []
+    alphas: dict = {}
+    if has_ctrl:
+        ctrl = model.controller or Controller.single(model.loops[0])
+        alphas = {lp.name: blend_weights(lp) for lp in model.loops}
+        funcs, specs, out_fn, n_su = _casadi_functions(model, ctrl, alphas)
+    plant_funcs, plant_info = plant_functions(model) if model.plant is not None else ([], {})
 
-    extra_funcs = []
-    if hasattr(model, "plant_functions"):
-        extra_funcs = list(model.plant_functions())  # type: ignore[attr-defined]
     cg = ca.CodeGenerator(f"{model.name}_casadi.c", {"with_header": True, "casadi_real": "double",
                                                       "casadi_int": "long long int", "verbose": False})
-    for f in funcs + extra_funcs:
+    for f in funcs + plant_funcs:
         cg.add(f)
     cg.generate(str(folder) + "/")
     csrc = folder / f"{model.name}_casadi.c"
     csrc.write_text(_lint_casadi(csrc.read_text()))
 
-    work = {"arg": 1, "res": 1, "iw": 1, "w": 1}
-    for f in funcs:
-        work["arg"] = max(work["arg"], f.sz_arg())
-        work["res"] = max(work["res"], f.sz_res())
-        work["iw"] = max(work["iw"], f.sz_iw())
-        work["w"] = max(work["w"], f.sz_w())
-
     src_hash = input_hash(model.name)
-    telemetry = [f"{s.loop}.{t}" for s in specs for t in TELEMETRY_FIELDS]
-    ctx = dict(
-        model=model.name, MODEL=model.name.upper(), stages=specs, dt=repr(float(ctrl.dt)), n_in=len(ctrl.inputs),
-        n_out=len(ctrl.output_names), n_tel=len(telemetry), n_stage_u=n_su, input_names=ctrl.input_names,
-        output_names=list(ctrl.output_names), telemetry_names=telemetry, casadi=work, output_fn=out_fn.name(),
-        source_hash=src_hash, cflags=CFLAGS,
-        loop_layout=[{"loop": s.loop, "augmented_state": s.aug_names, "inputs": s.u_names} for s in specs],
-    )
     env = _env()
     written = [csrc, folder / f"{model.name}_casadi.h"]
+    ctx: dict = dict(model=model.name, MODEL=model.name.upper(), source_hash=src_hash, cflags=CFLAGS)
 
     def render(template: str, name: str, **kw) -> None:
         path = folder / name
-        path.write_text(env.get_template(template).render(**ctx, **kw))
+        path.write_text(env.get_template(template).render(**{**ctx, **kw}))
         written.append(path)
 
     render("ftgc_common.h.j2", "ftgc_common.h")
-    for s in specs:
-        render("riccati.h.j2", f"{s.prefix}_riccati.h", prefix=s.prefix, n=s.na, m=s.m)
-        render("riccati.c.j2", f"{s.prefix}_riccati.c", prefix=s.prefix, n=s.na, m=s.m)
-    render("controller.h.j2", f"{model.name}.h")
-    render("controller.c.j2", f"{model.name}_controller.c")
-    sources = sorted(p.name for p in written if p.suffix == ".c") + [f"{model.name}_controller.c"]
-    sources = sorted(set(sources))
+    layout: dict = {"cflags": CFLAGS, "controller": None, "plant": None}
+    if has_ctrl:
+        telemetry = [f"{s.loop}.{t}" for s in specs for t in TELEMETRY_FIELDS]
+        ctx.update(
+            stages=specs, dt=repr(float(ctrl.dt)), n_in=len(ctrl.inputs), n_out=len(ctrl.output_names),
+            n_tel=len(telemetry), n_stage_u=n_su, input_names=ctrl.input_names, output_names=list(ctrl.output_names),
+            telemetry_names=telemetry, casadi=_work(funcs), output_fn=out_fn.name(),
+            loop_layout=[{"loop": s.loop, "augmented_state": s.aug_names, "inputs": s.u_names} for s in specs],
+        )
+        for s in specs:
+            render("riccati.h.j2", f"{s.prefix}_riccati.h", prefix=s.prefix, n=s.na, m=s.m)
+            render("riccati.c.j2", f"{s.prefix}_riccati.c", prefix=s.prefix, n=s.na, m=s.m)
+        render("controller.h.j2", f"{model.name}.h")
+        render("controller.c.j2", f"{model.name}_controller.c")
+        layout.update({
+            "inputs": ctrl.input_names,
+            "outputs": list(ctrl.output_names),
+            "telemetry": telemetry,
+            "dt": float(ctrl.dt),
+            "loops": [{"loop": s.loop, "prefix": s.prefix, "n_aug": s.na, "m": s.m, "augmented_state": s.aug_names,
+                       "inputs": s.u_names} for s in specs],
+            "blend_alpha": {k: v for k, v in alphas.items() if v},
+        })
+        layout["controller"] = True
+    if plant_funcs:
+        render("plant.h.j2", f"{model.name}_plant.h", state_names=plant_info["states"],
+               input_names=plant_info["inputs"], param_names=plant_info["params"], runtime=plant_info["runtime"],
+               nx=12, nu=len(plant_info["inputs"]), np=len(plant_info["params"]), casadi=_work(plant_funcs),
+               f_fn=plant_info["f"], rk4_fn=plant_info["rk4"])
+        render("plant.c.j2", f"{model.name}_plant.c", state_names=plant_info["states"],
+               input_names=plant_info["inputs"], param_names=plant_info["params"], runtime=plant_info["runtime"],
+               nx=12, nu=len(plant_info["inputs"]), np=len(plant_info["params"]), casadi=_work(plant_funcs),
+               f_fn=plant_info["f"], rk4_fn=plant_info["rk4"])
+        layout["plant"] = plant_info
+    sources = sorted(p.name for p in written if p.suffix == ".c")
+    layout["c_sources"] = sources
     render("Makefile.j2", "Makefile", sources=sources)
-    render("wrapper.py.j2", f"{model.name}.py")
-
-    layout = {
-        "inputs": ctrl.input_names,
-        "outputs": list(ctrl.output_names),
-        "telemetry": telemetry,
-        "dt": float(ctrl.dt),
-        "loops": [{"loop": s.loop, "prefix": s.prefix, "n_aug": s.na, "m": s.m, "augmented_state": s.aug_names,
-                   "inputs": s.u_names} for s in specs],
-        "c_sources": sources,
-        "cflags": CFLAGS,
-        "blend_alpha": {k: v for k, v in alphas.items() if v},
-        "plant": [f.name() for f in extra_funcs],
-    }
+    if has_ctrl:
+        render("wrapper.py.j2", f"{model.name}.py")
     files = {p.name: file_sha256(p) for p in sorted(written)}
     write_manifest(folder, model.name, src_hash, files, layout, casadi_version=ca.__version__)
     return sorted(written + [folder / "manifest.json"])

@@ -131,6 +131,7 @@ class Loop:
         u0: ArrayLike | None = None,
         u_lo: Sequence[float] | None = None,
         u_hi: Sequence[float] | None = None,
+        u_rate: Sequence[float] | None = None,
         envelope: Envelope | None = None,
         exact_tol: float = 1e-9,
         margin_tol: float = 1e-6,
@@ -200,6 +201,10 @@ class Loop:
         self.u_hi = np.full(self.m, np.inf) if u_hi is None else np.asarray(u_hi, dtype=float)
         if self.u_lo.shape != (self.m,) or self.u_hi.shape != (self.m,) or np.any(self.u_lo >= self.u_hi):
             raise ModelDefinitionError(f"loop '{name}': u_lo/u_hi must be {self.m} values with u_lo < u_hi")
+        # Rate limits [unit/s] of the loop's outputs (actuator or command rate); inf = none.
+        self.u_rate = np.full(self.m, np.inf) if u_rate is None else np.asarray(u_rate, dtype=float)
+        if self.u_rate.shape != (self.m,) or np.any(~(self.u_rate > 0)):
+            raise ModelDefinitionError(f"loop '{name}': u_rate must be {self.m} values > 0 (inf for none)")
 
         self.factorisations: dict[str, Factorisation] = dict(factorisations or {"exact": Auto()})
         for fname, fac in self.factorisations.items():

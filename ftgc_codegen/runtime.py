@@ -99,7 +99,63 @@ class GeneratedController:
         return K.reshape((lay["m"], lay["n_aug"]), order="F")
 
 
-def load_controller(model: str, allow_stale: bool = False, extra_flags: list[str] | None = None) -> GeneratedController:
+class GeneratedPlant:
+    """The generated plant: step() integrates n_sub RK4 steps in C with one foreign call."""
+
+    def __init__(self, model: str, library: Path, manifest: dict, runtime_values: dict[str, np.ndarray]) -> None:
+        info = manifest["layout"]["plant"]
+        self.model = model
+        self.state_names: list[str] = info["states"]
+        self.input_names: list[str] = info["inputs"]
+        self.param_names: list[str] = info["params"]
+        self.param_defaults = np.array(info["param_defaults"])
+        self._lib = ctypes.CDLL(str(library))
+        sh = getattr(self._lib, f"{model}_plant_source_hash")
+        sh.restype = ctypes.c_char_p
+        if sh().decode() != manifest["source_hash"]:
+            raise ManifestMismatch(f"{library} was built from other sources than generated/{model}; rebuild it")
+        size = getattr(self._lib, f"{model}_plant_ws_size")
+        size.restype = ctypes.c_long
+        self._ws = np.zeros((size() + 7) // 8 + 1)
+        self.x = np.zeros(12)
+        self.u = np.zeros(len(self.input_names))
+        self.p = self.param_defaults.copy()
+        self._xdot = np.zeros(12)
+        missing = [r for r in info["runtime"] if r not in runtime_values]
+        if missing:
+            raise FtgcError(f"plant {model} needs run-time input(s) {missing} (e.g. the GTM tables)")
+        self._rt = [np.ascontiguousarray(runtime_values[r], dtype=float) for r in info["runtime"]]
+        vp = ctypes.c_void_p
+        self._stepf = getattr(self._lib, f"{model}_plant_step")
+        self._stepf.argtypes = [vp] * (4 + len(self._rt)) + [ctypes.c_double, ctypes.c_int, vp]
+        self._stepf.restype = ctypes.c_int
+        self._ff = getattr(self._lib, f"{model}_plant_f")
+        self._ff.argtypes = [vp] * (5 + len(self._rt))
+        self._ff.restype = ctypes.c_int
+        ptr = [vp(a.ctypes.data) for a in (self._ws, self.x, self.u, self.p)]
+        rts = [vp(a.ctypes.data) for a in self._rt]
+        self._args_head = (*ptr, *rts)
+        self._x_ptr = ptr[1]
+        self._xdot_ptr = vp(self._xdot.ctypes.data)
+        self.status = 0
+
+    def step(self, x, u, p, dt: float, n_sub: int = 1) -> np.ndarray:
+        """Integrate from x over dt with u, p held (ZOH); returns the new state (a view, copy to keep)."""
+        self.x[:] = x
+        self.u[:] = u
+        self.p[:] = p
+        self.status = self._stepf(*self._args_head, dt, n_sub, self._x_ptr)
+        return self.x
+
+    def f(self, x, u, p) -> np.ndarray:
+        self.x[:] = x
+        self.u[:] = u
+        self.p[:] = p
+        self.status = self._ff(*self._args_head, self._xdot_ptr)
+        return self._xdot
+
+
+def _checked_manifest(model: str, allow_stale: bool) -> dict:
     folder = generated_dir(model)
     if not folder.exists():
         raise FtgcError(f"generated/{model} does not exist; run `ftgc-gen build {model}`")
@@ -108,5 +164,22 @@ def load_controller(model: str, allow_stale: bool = False, extra_flags: list[str
     if not allow_stale and doc["source_hash"] != input_hash(model):
         raise ManifestMismatch(f"generated/{model} is stale: models/{model}, templates/ or the generator changed "
                                f"since it was generated; run `ftgc-gen build {model}`")
+    return doc
+
+
+def load_controller(model: str, allow_stale: bool = False, extra_flags: list[str] | None = None) -> GeneratedController:
+    doc = _checked_manifest(model, allow_stale)
+    if not doc["layout"].get("controller"):
+        raise FtgcError(f"model '{model}' has no controller (no loops); its generated code is the plant only")
     lib, _ = compile_library(model, extra_flags)
     return GeneratedController(model, lib, doc)
+
+
+def load_plant(model: str, runtime_values: dict[str, np.ndarray] | None = None, allow_stale: bool = False,
+               extra_flags: list[str] | None = None) -> GeneratedPlant:
+    """Load the generated plant of a model (f and the RK4 step). runtime_values: e.g. {"tables": ...} for GTM."""
+    doc = _checked_manifest(model, allow_stale)
+    if not doc["layout"].get("plant"):
+        raise FtgcError(f"model '{model}' has no plant in its generated code")
+    lib, _ = compile_library(model, extra_flags)
+    return GeneratedPlant(model, lib, doc, runtime_values or {})

@@ -24,7 +24,7 @@ extern "C" {
 #define REF_BLEND_N_OUT 2
 #define REF_BLEND_N_TEL 6
 #define REF_BLEND_N_STAGES 1
-#define REF_BLEND_SOURCE_HASH "41938eb3fd82d5a5b4ba749fc740aa47175c3a5e16bd2a5696503ddd1a1e8e95"
+#define REF_BLEND_SOURCE_HASH "9f7a536f059f661d418073fa0436a16a7f8acceff48101d8ef04a77ed2007603"
 
 /* loop "coupled": augmented state [x1, x2, x3], inputs [u1, u2] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u1, u2
 """
 
 MODEL = "ref_blend"
-SOURCE_HASH = "41938eb3fd82d5a5b4ba749fc740aa47175c3a5e16bd2a5696503ddd1a1e8e95"
+SOURCE_HASH = "9f7a536f059f661d418073fa0436a16a7f8acceff48101d8ef04a77ed2007603"
 DT = 0.01
 INPUTS = ['x1', 'x2', 'x3']
 OUTPUTS = ['u1', 'u2']

@@ -24,6 +24,7 @@ static int ref_blend_coupled_step(ref_blend_ws *ws, const double *in, double *te
     ref_blend_coupled_mem *s = &ws->s0;
     static const double lo[2] = { -5.0, -5.0 };
     static const double hi[2] = { 5.0, 5.0 };
+    static const double rate[2] = { HUGE_VAL, HUGE_VAL };
     double u_new[2];
     int i, j, st, sat = 0, care_failed = 0;
 
@@ -70,6 +71,17 @@ static int ref_blend_coupled_step(ref_blend_ws *ws, const double *in, double *te
         goto hold;
     }
     for (j = 0; j < 2; ++j) {
+        /* rate limit against the previous output (not on the first step), then position limit */
+        if (ws->steps > 0) {
+            double du = rate[j] * ws->dt;
+            if (u_new[j] > s->u_prev[j] + du) {
+                u_new[j] = s->u_prev[j] + du;
+                ++sat;
+            } else if (u_new[j] < s->u_prev[j] - du) {
+                u_new[j] = s->u_prev[j] - du;
+                ++sat;
+            }
+        }
         if (u_new[j] > hi[j]) {
             u_new[j] = hi[j];
             ++sat;

@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SCALAR_N_OUT 1
 #define REF_SCALAR_N_TEL 6
 #define REF_SCALAR_N_STAGES 1
-#define REF_SCALAR_SOURCE_HASH "8e1ed550816ebdbacc07f65418cc11c3d935e83a0f78a1e6e4f2fce5b1e7a9a1"
+#define REF_SCALAR_SOURCE_HASH "d66b8d25a0dce6b8abacf1212141a729679b8ef49a5904a126f6e0db2775d910"
 
 /* loop "cubic": augmented state [x], inputs [u] */
 typedef struct {

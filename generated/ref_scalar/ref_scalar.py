@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_scalar"
-SOURCE_HASH = "8e1ed550816ebdbacc07f65418cc11c3d935e83a0f78a1e6e4f2fce5b1e7a9a1"
+SOURCE_HASH = "d66b8d25a0dce6b8abacf1212141a729679b8ef49a5904a126f6e0db2775d910"
 DT = 0.001
 INPUTS = ['x']
 OUTPUTS = ['u']

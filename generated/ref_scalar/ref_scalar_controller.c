@@ -24,6 +24,7 @@ static int ref_scalar_cubic_step(ref_scalar_ws *ws, const double *in, double *te
     ref_scalar_cubic_mem *s = &ws->s0;
     static const double lo[1] = { -HUGE_VAL };
     static const double hi[1] = { HUGE_VAL };
+    static const double rate[1] = { HUGE_VAL };
     double u_new[1];
     int i, j, st, sat = 0, care_failed = 0;
 
@@ -70,6 +71,17 @@ static int ref_scalar_cubic_step(ref_scalar_ws *ws, const double *in, double *te
         goto hold;
     }
     for (j = 0; j < 1; ++j) {
+        /* rate limit against the previous output (not on the first step), then position limit */
+        if (ws->steps > 0) {
+            double du = rate[j] * ws->dt;
+            if (u_new[j] > s->u_prev[j] + du) {
+                u_new[j] = s->u_prev[j] + du;
+                ++sat;
+            } else if (u_new[j] < s->u_prev[j] - du) {
+                u_new[j] = s->u_prev[j] - du;
+                ++sat;
+            }
+        }
         if (u_new[j] > hi[j]) {
             u_new[j] = hi[j];
             ++sat;

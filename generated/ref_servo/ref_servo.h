@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SERVO_N_OUT 1
 #define REF_SERVO_N_TEL 6
 #define REF_SERVO_N_STAGES 1
-#define REF_SERVO_SOURCE_HASH "ca9e892e0a5218a294085f09991d9b97d8c74504f7e670b5f2cae96fa52fa86c"
+#define REF_SERVO_SOURCE_HASH "80b0e9737b4cf8df166ccd39a8962157b3a42e4f0b729fb3e00e92594b3afb93"
 
 /* loop "pitch": augmented state [int_theta, theta, q, z], inputs [u] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_servo"
-SOURCE_HASH = "ca9e892e0a5218a294085f09991d9b97d8c74504f7e670b5f2cae96fa52fa86c"
+SOURCE_HASH = "80b0e9737b4cf8df166ccd39a8962157b3a42e4f0b729fb3e00e92594b3afb93"
 DT = 0.005
 INPUTS = ['theta', 'q', 'ref_theta', 'd']
 OUTPUTS = ['u']

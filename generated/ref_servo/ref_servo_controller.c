@@ -24,6 +24,7 @@ static int ref_servo_pitch_step(ref_servo_ws *ws, const double *in, double *tel)
     ref_servo_pitch_mem *s = &ws->s0;
     static const double lo[1] = { -5.0 };
     static const double hi[1] = { 5.0 };
+    static const double rate[1] = { HUGE_VAL };
     double u_new[1];
     int i, j, st, sat = 0, care_failed = 0;
 
@@ -75,6 +76,17 @@ static int ref_servo_pitch_step(ref_servo_ws *ws, const double *in, double *tel)
         goto hold;
     }
     for (j = 0; j < 1; ++j) {
+        /* rate limit against the previous output (not on the first step), then position limit */
+        if (ws->steps > 0) {
+            double du = rate[j] * ws->dt;
+            if (u_new[j] > s->u_prev[j] + du) {
+                u_new[j] = s->u_prev[j] + du;
+                ++sat;
+            } else if (u_new[j] < s->u_prev[j] - du) {
+                u_new[j] = s->u_prev[j] - du;
+                ++sat;
+            }
+        }
         if (u_new[j] > hi[j]) {
             u_new[j] = hi[j];
             ++sat;
