@@ -125,10 +125,14 @@ def evaluate(loop: Loop, sdc: SDC, pts: Points) -> dict[str, np.ndarray]:
     F = sdc_function(loop, sdc)
     N = pts.values.shape[1]
     out = F.map(N)(pts.values)
-    res, scale = np.array(out[0]), np.array(out[1])
+    res, scale = np.abs(np.array(out[0])), np.array(out[1])
+    # relative to the size of the whole vector f and of its terms: a component that is zero up to roundoff
+    # must not count as a 100 % error
+    num = res.max(axis=0)
+    den = scale.max(axis=0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        rel = np.where(scale > 0, np.abs(res) / np.where(scale > 0, scale, 1.0), np.abs(res))
-    rel = np.where(np.isfinite(rel), rel, np.inf).max(axis=0)
+        rel = np.where(den > 0, num / np.where(den > 0, den, 1.0), num)
+    rel = np.where(np.isfinite(rel), rel, np.inf)
     na, m = loop.na, loop.m
     A_all = np.array(out[2]).reshape(na, na, N, order="F").transpose(2, 0, 1)
     B_all = np.array(out[3]).reshape(na, m, N, order="F").transpose(2, 0, 1)

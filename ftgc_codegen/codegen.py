@@ -45,6 +45,7 @@ class StageSpec:
     sdc_fn: str
     aug_names: list[str]
     u_names: list[str]
+    freeze_on: list[int]
 
 
 def _c_double(v: float) -> str:
@@ -104,7 +105,8 @@ def _casadi_functions(model: Model, ctrl: Controller, alphas: dict[str, dict[str
             z0=lp.z0, track_idx=lp.track_idx, u_lo=[_c_double(v) for v in lp.u_lo],
             u_hi=[_c_double(v) for v in lp.u_hi], u_rate=[_c_double(v) for v in lp.u_rate], su_offset=off,
             glue_fn=glue.name(), sdc_fn=sdc_fn.name(),
-            aug_names=lp.augmented_names, u_names=lp.u_names))
+            aug_names=lp.augmented_names, u_names=lp.u_names,
+            freeze_on=[[s2.loop.name for s2 in ctrl.stages].index(n) for n in st.freeze_on]))
         off += lp.m
     out_fn = ca.Function(f"{model.name}_output", [inp, su], [ctrl.outputs], ["in", "stage_u"], ["out"])
     funcs.append(out_fn)

@@ -43,13 +43,20 @@ def _divided_difference(g: ca.SX, v: ca.SX, guard: bool = True) -> ca.SX:
     return ca.if_else(ca.fabs(v) < _GUARD, taylor, (g - g0) / safe_v)
 
 
-def _telescope(f: ca.SX, xs: list[ca.SX], order: list[int], guard: bool = True) -> ca.SX:
+def _telescope(f: ca.SX, xs: list[ca.SX], order: list[int], guard: bool = True, keep: int | None = None) -> ca.SX:
     """Columns of A from the telescoping sum f(x) - f(0) = sum_k [f(v_k) - f(v_{k-1})], v_k = first k of order."""
     n = len(xs)
     A = ca.SX.zeros(f.shape[0], n)
     zero = {j: 0.0 for j in range(n)}
+    if keep is not None:
+        # seed eq. 4.20 generalised: start the sum at v_0 = x_keep e_keep, so f(0) is never evaluated, and put
+        # f(v_0) / x_keep into the column of x_keep (x_keep never vanishes over the envelope, e.g. Vt)
+        order = [j for j in order if j != keep]
+        others = [j for j in range(n) if j != keep]
+        f0 = ca.substitute(f, ca.vertcat(*[xs[i] for i in others]), ca.DM.zeros(len(others))) if others else f
+        A[:, keep] = f0 / xs[keep]
     for k, j in enumerate(order):
-        later = [order[i] for i in range(k + 1, n)]
+        later = [order[i] for i in range(k + 1, len(order))]
         # f with the later variables at zero; x_j itself is the variable of the divided difference.
         g = ca.substitute(f, ca.vertcat(*[xs[i] for i in later]), ca.DM([zero[i] for i in later])) if later else f
         A[:, j] = _divided_difference(g, xs[j], guard)
@@ -84,12 +91,16 @@ def factorise(loop: Loop, name: str | None = None, alpha: dict[str, float] | Non
     if isinstance(fac, Auto):
         if fac.method == "telescope":
             order = list(range(loop.n)) if fac.order is None else [loop.x_names.index(o) for o in fac.order]
-            A = _telescope(fx0, xs, order, guard)
+            keep = loop.x_names.index(loop.bias_divide) if loop.bias_divide is not None else None
+            A = _telescope(fx0, xs, order, guard, keep)
             # B(x, u): telescope over u with x fixed: f(x,u) - f(x,0) exactly.
             B = _telescope(f, us, list(range(loop.m)), guard)
         else:
             A = _path(fx0, loop.xs, fac.nodes)
             B = _path(f, loop.us, fac.nodes)
+            if loop.bias_divide is not None:
+                k = loop.x_names.index(loop.bias_divide)
+                A[:, k] += loop.f00 / xs[k]  # seed eq. 4.20: the bias folded into the column of x_k
         return SDC(ca.simplify(A), a_z, ca.simplify(B))
     if isinstance(fac, Given):
         A = ca.SX(fac.A)

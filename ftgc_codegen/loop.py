@@ -124,6 +124,7 @@ class Loop:
         params: Sequence[ca.SX] = (),
         track: Sequence[str] = (),
         bias: bool | None = None,
+        bias_divide: str | None = None,
         z0: float = 1.0,
         lam: float = 1.0e3,
         factorisations: Mapping[str, Factorisation] | None = None,
@@ -174,6 +175,16 @@ class Loop:
         f00 = ca.substitute(f, ca.vertcat(*self.x, *self.u), ca.DM.zeros(self.n + self.m))
         f00 = ca.simplify(f00)
         has_bias = not all(f00[i].is_zero() for i in range(self.n))
+        if bias_divide is not None:
+            # seed eq. 4.20: b = (b / x_k) x_k for a state that never vanishes over the envelope (e.g. Vt)
+            if bias_divide not in self.x_names:
+                raise ModelDefinitionError(f"loop '{name}': bias_divide '{bias_divide}' is not a state; "
+                                           f"states are {self.x_names}")
+            if bias:
+                raise ModelDefinitionError(f"loop '{name}': give either bias=True (z state) or bias_divide, not both")
+            bias = False
+            has_bias = False
+        self.bias_divide = bias_divide
         if bias is None:
             bias = has_bias
         if has_bias and not bias:

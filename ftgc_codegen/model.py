@@ -21,8 +21,11 @@ class Stage:
     """One SDRE loop inside a controller. ``u`` are symbols for its (saturated) outputs, usable downstream."""
 
     def __init__(self, loop: Loop, x: ca.SX, ref: ca.SX | None = None, theta: ca.SX | None = None,
-                 setpoint: ca.SX | None = None) -> None:
+                 setpoint: ca.SX | None = None, freeze_on: tuple[str, ...] = ()) -> None:
         self.loop = loop
+        # Anti-windup across the cascade: this stage's servo integrators also hold while any of these (inner)
+        # loops saturated on the previous step, since their commands are then not being followed.
+        self.freeze_on = tuple(freeze_on)
         self.x = ca.vec(ca.SX(x))
         self.ref = ca.vec(ca.SX(ref)) if ref is not None else ca.SX.zeros(loop.n_i, 1)
         self.theta = ca.vec(ca.SX(theta)) if theta is not None else ca.SX(0, 1)
@@ -64,6 +67,12 @@ class Controller:
                     f"stage {k} (loop '{st.loop.name}') uses {sorted(bad)}, which are neither controller inputs "
                     "nor outputs of an earlier stage")
             allowed |= {s.name() for s in ca.symvar(st.u)}
+        names_l = [st.loop.name for st in self.stages]
+        for st in self.stages:
+            bad = [n for n in st.freeze_on if n not in names_l or n == st.loop.name]
+            if bad:
+                raise ModelDefinitionError(f"stage '{st.loop.name}': freeze_on names {bad} are not other stages "
+                                           f"({names_l})")
         bad = {s.name() for s in ca.symvar(self.outputs)} - allowed
         if bad:
             raise ModelDefinitionError(f"controller outputs use unknown symbols {sorted(bad)}")

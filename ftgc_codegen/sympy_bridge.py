@@ -60,7 +60,7 @@ def _ops() -> dict[int, object]:
 _OPS = _ops()
 
 
-def to_sympy(expr: ca.SX, symbols: list[ca.SX], max_instructions: int = 20000) -> tuple[list[sp.Expr], list[sp.Symbol]]:
+def to_sympy(expr: ca.SX, symbols: list[ca.SX], max_instructions: int = 3000) -> tuple[list[sp.Expr], list[sp.Symbol]]:
     """Return (entries of expr as SymPy, the SymPy symbols standing for ``symbols``), expr read column-major."""
     ins = [ca.vertcat(*symbols)] if symbols else []
     fn = ca.Function("to_sympy", ins, [ca.vec(ca.densify(expr))])

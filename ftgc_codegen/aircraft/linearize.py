@@ -40,19 +40,22 @@ class Mode:
 
 
 def jacobians(aircraft: Aircraft, f: ca.Function | None = None) -> ca.Function:
-    """CasADi Function (x, u, p) -> (A = df/dx, B = df/du)."""
+    """CasADi Function (x, u, p, *runtime) -> (A = df/dx, B = df/du); run-time inputs (GTM tables) stay inputs."""
     f = f or rb.dynamics(aircraft)
     x, u, p = ca.SX.sym("x", 12), ca.SX.sym("u", f.size1_in(1)), ca.SX.sym("p", f.size1_in(2))
-    xd = f(x, u, p)
-    return ca.Function(f"jac_{aircraft.name}", [x, u, p], [ca.jacobian(xd, x), ca.jacobian(xd, u)],
-                       ["x", "u", "p"], ["A", "B"])
+    rt = rb.runtime_symbols(f, 3)
+    xd = f(x, u, p, *rt)
+    return ca.Function(f"jac_{aircraft.name}", [x, u, p, *rt], [ca.jacobian(xd, x), ca.jacobian(xd, u)],
+                       ["x", "u", "p", *(f.name_in(i) for i in range(3, f.n_in()))], ["A", "B"])
 
 
 def linearize(aircraft: Aircraft, x0: np.ndarray, u0: np.ndarray, p0: np.ndarray | None = None,
-              f: ca.Function | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """A (12x12) and B (12xnu) of x_dot = f(x, u, p) at (x0, u0, p0)."""
+              f: ca.Function | None = None, runtime: rb.RuntimeValues = None) -> tuple[np.ndarray, np.ndarray]:
+    """A (12x12) and B (12xnu) of x_dot = f(x, u, p, *runtime) at (x0, u0, p0); ``runtime`` defaults to the
+    aircraft's value providers (rigid_body.runtime_values)."""
     p0 = np.asarray(aircraft.param_defaults if p0 is None else p0, float)
-    A, B = jacobians(aircraft, f)(x0, u0, p0)
+    jac = jacobians(aircraft, f)
+    A, B = jac(x0, u0, p0, *rb.runtime_values(aircraft, runtime, jac, 3))
     return np.array(A), np.array(B)
 
 
@@ -106,9 +109,9 @@ def identify_modes(A: np.ndarray, V: float) -> dict[str, Mode]:
 
 
 def modes_at(aircraft: Aircraft, x0: np.ndarray, u0: np.ndarray, p0: np.ndarray | None = None,
-             f: ca.Function | None = None) -> dict[str, Mode]:
+             f: ca.Function | None = None, runtime: rb.RuntimeValues = None) -> dict[str, Mode]:
     """Linearise at (x0, u0, p0) and identify the modes."""
-    A, _ = linearize(aircraft, x0, u0, p0, f)
+    A, _ = linearize(aircraft, x0, u0, p0, f, runtime)
     return identify_modes(A, float(x0[0]))
 
 

@@ -12,10 +12,13 @@ Two forms of the translational equations, written out separately and checked aga
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import casadi as ca
+import numpy as np
 
+from ..errors import ModelDefinitionError
 from .atmosphere import G0
 
 if TYPE_CHECKING:
@@ -172,11 +175,75 @@ def state_derivative(aircraft: Aircraft, x: ca.SX, u: ca.SX, p: ca.SX) -> ca.SX:
     return wind_axis_ode(x, F, M, m, I)
 
 
+def runtime_inputs(aircraft: Aircraft) -> tuple[Any, ...]:
+    """The aircraft's run-time inputs (name, symbol, value provider), e.g. the GTM's NASA table vector
+    (models/gtm/README.md "API"); () for aircraft whose expressions hold all their numbers (B747, UAV)."""
+    return tuple(getattr(aircraft, "runtime_inputs", ()) or ())
+
+
+def runtime_symbols(f: ca.Function, n_fixed: int) -> list[ca.SX]:
+    """Fresh SX symbols for the inputs of ``f`` after its first ``n_fixed`` (its run-time inputs), so a builder can
+    wrap a given plant Function without knowing the aircraft's symbols."""
+    return [ca.SX.sym(f.name_in(i), f.sparsity_in(i)) for i in range(n_fixed, f.n_in())]
+
+
+RuntimeValues = Mapping[str, Any] | Sequence[Any] | np.ndarray | ca.DM | None
+
+
+def _as_dm(v: Any) -> ca.DM:
+    return v if isinstance(v, ca.DM) else ca.DM(np.asarray(v, dtype=float).reshape(-1, 1))
+
+
+def runtime_values(aircraft: Aircraft, runtime: RuntimeValues = None, f: ca.Function | None = None,
+                   n_fixed: int = 3) -> list[ca.DM]:
+    """Numeric values of the aircraft's run-time inputs, as CasADi DMs built once (numpy->DM of the GTM's 154 831
+    table entries costs ~10 ms per call, models/gtm/README.md "API").
+
+    runtime: None (the aircraft's value providers; an input's ``dm()`` provider is used when it has one), a mapping
+    name -> value, a sequence of values in ``runtime_inputs`` order, or a single array/DM when there is exactly one
+    run-time input. If ``f`` is given, the count is checked against its inputs after the first ``n_fixed``.
+    """
+    rts = runtime_inputs(aircraft)
+    if runtime is None:
+        vals = []
+        for r in rts:
+            dm = getattr(r, "dm", None)
+            vals.append(_as_dm(dm() if dm is not None else r.values()))
+    elif isinstance(runtime, Mapping):
+        unknown = set(runtime) - {r.name for r in rts}
+        if unknown:
+            raise ModelDefinitionError(f"{aircraft.name} has no run-time input(s) {sorted(unknown)}; it has "
+                                       f"{[r.name for r in rts]}")
+        vals = [_as_dm(runtime[r.name]) if r.name in runtime else _as_dm(r.values()) for r in rts]
+    elif isinstance(runtime, (np.ndarray, ca.DM)):
+        if len(rts) != 1:
+            raise ModelDefinitionError(f"{aircraft.name} has {len(rts)} run-time inputs: pass a sequence or a mapping")
+        vals = [_as_dm(runtime)]
+    else:
+        vals = [_as_dm(v) for v in runtime]
+    if len(vals) != len(rts):
+        raise ModelDefinitionError(f"{aircraft.name} needs {len(rts)} run-time value(s) {[r.name for r in rts]}, "
+                                   f"got {len(vals)}")
+    for r, v in zip(rts, vals, strict=True):
+        if v.numel() != r.symbol.numel():
+            raise ModelDefinitionError(f"run-time input {r.name!r} needs {r.symbol.numel()} values, got {v.numel()}")
+    if f is not None and f.n_in() - n_fixed != len(vals):
+        raise ModelDefinitionError(f"Function {f.name()} takes {f.n_in() - n_fixed} run-time input(s) after its first "
+                                   f"{n_fixed}, the aircraft {aircraft.name} has {len(vals)}")
+    return vals
+
+
 def dynamics(aircraft: Aircraft) -> ca.Function:
-    """The plant as a CasADi Function f(x[12], u[nu], p[np]) -> x_dot[12] (SX graph; code-generatable)."""
+    """The plant as a CasADi Function f(x[12], u[nu], p[np], *runtime) -> x_dot[12] (SX graph; code-generatable).
+
+    Run-time inputs (``aircraft.runtime_inputs``, e.g. the GTM's ``tables``) are appended after p, so the GTM gives
+    f_gtm(x, u, p, tables) (models/gtm/README.md "API"); B747/UAV keep f(x, u, p).
+    """
     x = ca.SX.sym("x", 12)
     u = ca.SX.sym("u", len(aircraft.inputs))
     p = ca.SX.sym("p", len(aircraft.param_names))
+    rts = runtime_inputs(aircraft)
     return ca.Function(
-        f"f_{aircraft.name}", [x, u, p], [state_derivative(aircraft, x, u, p)], ["x", "u", "p"], ["xdot"]
+        f"f_{aircraft.name}", [x, u, p, *(r.symbol for r in rts)], [state_derivative(aircraft, x, u, p)],
+        ["x", "u", "p", *(r.name for r in rts)], ["xdot"]
     )

@@ -20,6 +20,7 @@ class SimResult:
     series: dict[str, np.ndarray]
     metrics: dict
     figures: list[dict] = field(default_factory=list)  # {"file", "title", "y": [names], "ylabel"}
+    trajectory: tuple[str, str, str] | None = None  # series names (x, y, h) for a 3-D trajectory plot
 
 
 @dataclass
@@ -78,6 +79,20 @@ def write_outputs(s: Scenario, res: SimResult, out: Path, params: dict) -> list[
         ax.legend()
         fig.tight_layout()
         p = out / fig_spec["file"]
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        written.append(p)
+    if res.trajectory is not None:
+        xs, ys, hs = (res.series[k] for k in res.trajectory)
+        fig = plt.figure(figsize=(7, 5))
+        ax = fig.add_subplot(projection="3d")
+        ax.plot(xs, ys, hs, label="aircraft")
+        ax.set_xlabel("xe (m)")
+        ax.set_ylabel("ye (m)")
+        ax.set_zlabel("h (m)")
+        ax.set_title(f"{s.name}: trajectory")
+        ax.legend()
+        p = out / "trajectory.png"
         fig.savefig(p, dpi=110)
         plt.close(fig)
         written.append(p)

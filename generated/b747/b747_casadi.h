@@ -17,6 +17,168 @@ extern "C" {
 #define casadi_int long long int
 #endif
 
+int b747_speed_glue(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int b747_speed_glue_checkout(void);
+void b747_speed_glue_release(int mem);
+void b747_speed_glue_incref(void);
+void b747_speed_glue_decref(void);
+casadi_int b747_speed_glue_n_in(void);
+casadi_int b747_speed_glue_n_out(void);
+casadi_real b747_speed_glue_default_in(casadi_int i);
+const char* b747_speed_glue_name_in(casadi_int i);
+const char* b747_speed_glue_name_out(casadi_int i);
+const casadi_int* b747_speed_glue_sparsity_in(casadi_int i);
+const casadi_int* b747_speed_glue_sparsity_out(casadi_int i);
+int b747_speed_glue_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int b747_speed_glue_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define b747_speed_glue_SZ_ARG 2
+#define b747_speed_glue_SZ_RES 4
+#define b747_speed_glue_SZ_IW 0
+#define b747_speed_glue_SZ_W 0
+int b747_speed_sdc(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int b747_speed_sdc_checkout(void);
+void b747_speed_sdc_release(int mem);
+void b747_speed_sdc_incref(void);
+void b747_speed_sdc_decref(void);
+casadi_int b747_speed_sdc_n_in(void);
+casadi_int b747_speed_sdc_n_out(void);
+casadi_real b747_speed_sdc_default_in(casadi_int i);
+const char* b747_speed_sdc_name_in(casadi_int i);
+const char* b747_speed_sdc_name_out(casadi_int i);
+const casadi_int* b747_speed_sdc_sparsity_in(casadi_int i);
+const casadi_int* b747_speed_sdc_sparsity_out(casadi_int i);
+int b747_speed_sdc_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int b747_speed_sdc_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define b747_speed_sdc_SZ_ARG 3
+#define b747_speed_sdc_SZ_RES 5
+#define b747_speed_sdc_SZ_IW 0
+#define b747_speed_sdc_SZ_W 0
+int b747_path_glue(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int b747_path_glue_checkout(void);
+void b747_path_glue_release(int mem);
+void b747_path_glue_incref(void);
+void b747_path_glue_decref(void);
+casadi_int b747_path_glue_n_in(void);
+casadi_int b747_path_glue_n_out(void);
+casadi_real b747_path_glue_default_in(casadi_int i);
+const char* b747_path_glue_name_in(casadi_int i);
+const char* b747_path_glue_name_out(casadi_int i);
+const casadi_int* b747_path_glue_sparsity_in(casadi_int i);
+const casadi_int* b747_path_glue_sparsity_out(casadi_int i);
+int b747_path_glue_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int b747_path_glue_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define b747_path_glue_SZ_ARG 2
+#define b747_path_glue_SZ_RES 4
+#define b747_path_glue_SZ_IW 0
+#define b747_path_glue_SZ_W 0
+int b747_path_sdc(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int b747_path_sdc_checkout(void);
+void b747_path_sdc_release(int mem);
+void b747_path_sdc_incref(void);
+void b747_path_sdc_decref(void);
+casadi_int b747_path_sdc_n_in(void);
+casadi_int b747_path_sdc_n_out(void);
+casadi_real b747_path_sdc_default_in(casadi_int i);
+const char* b747_path_sdc_name_in(casadi_int i);
+const char* b747_path_sdc_name_out(casadi_int i);
+const casadi_int* b747_path_sdc_sparsity_in(casadi_int i);
+const casadi_int* b747_path_sdc_sparsity_out(casadi_int i);
+int b747_path_sdc_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int b747_path_sdc_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define b747_path_sdc_SZ_ARG 3
+#define b747_path_sdc_SZ_RES 5
+#define b747_path_sdc_SZ_IW 0
+#define b747_path_sdc_SZ_W 0
+int b747_outer_glue(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int b747_outer_glue_checkout(void);
+void b747_outer_glue_release(int mem);
+void b747_outer_glue_incref(void);
+void b747_outer_glue_decref(void);
+casadi_int b747_outer_glue_n_in(void);
+casadi_int b747_outer_glue_n_out(void);
+casadi_real b747_outer_glue_default_in(casadi_int i);
+const char* b747_outer_glue_name_in(casadi_int i);
+const char* b747_outer_glue_name_out(casadi_int i);
+const casadi_int* b747_outer_glue_sparsity_in(casadi_int i);
+const casadi_int* b747_outer_glue_sparsity_out(casadi_int i);
+int b747_outer_glue_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int b747_outer_glue_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define b747_outer_glue_SZ_ARG 2
+#define b747_outer_glue_SZ_RES 4
+#define b747_outer_glue_SZ_IW 0
+#define b747_outer_glue_SZ_W 0
+int b747_outer_sdc(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int b747_outer_sdc_checkout(void);
+void b747_outer_sdc_release(int mem);
+void b747_outer_sdc_incref(void);
+void b747_outer_sdc_decref(void);
+casadi_int b747_outer_sdc_n_in(void);
+casadi_int b747_outer_sdc_n_out(void);
+casadi_real b747_outer_sdc_default_in(casadi_int i);
+const char* b747_outer_sdc_name_in(casadi_int i);
+const char* b747_outer_sdc_name_out(casadi_int i);
+const casadi_int* b747_outer_sdc_sparsity_in(casadi_int i);
+const casadi_int* b747_outer_sdc_sparsity_out(casadi_int i);
+int b747_outer_sdc_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int b747_outer_sdc_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define b747_outer_sdc_SZ_ARG 3
+#define b747_outer_sdc_SZ_RES 5
+#define b747_outer_sdc_SZ_IW 0
+#define b747_outer_sdc_SZ_W 0
+int b747_inner_glue(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int b747_inner_glue_checkout(void);
+void b747_inner_glue_release(int mem);
+void b747_inner_glue_incref(void);
+void b747_inner_glue_decref(void);
+casadi_int b747_inner_glue_n_in(void);
+casadi_int b747_inner_glue_n_out(void);
+casadi_real b747_inner_glue_default_in(casadi_int i);
+const char* b747_inner_glue_name_in(casadi_int i);
+const char* b747_inner_glue_name_out(casadi_int i);
+const casadi_int* b747_inner_glue_sparsity_in(casadi_int i);
+const casadi_int* b747_inner_glue_sparsity_out(casadi_int i);
+int b747_inner_glue_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int b747_inner_glue_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define b747_inner_glue_SZ_ARG 2
+#define b747_inner_glue_SZ_RES 4
+#define b747_inner_glue_SZ_IW 0
+#define b747_inner_glue_SZ_W 0
+int b747_inner_sdc(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int b747_inner_sdc_checkout(void);
+void b747_inner_sdc_release(int mem);
+void b747_inner_sdc_incref(void);
+void b747_inner_sdc_decref(void);
+casadi_int b747_inner_sdc_n_in(void);
+casadi_int b747_inner_sdc_n_out(void);
+casadi_real b747_inner_sdc_default_in(casadi_int i);
+const char* b747_inner_sdc_name_in(casadi_int i);
+const char* b747_inner_sdc_name_out(casadi_int i);
+const casadi_int* b747_inner_sdc_sparsity_in(casadi_int i);
+const casadi_int* b747_inner_sdc_sparsity_out(casadi_int i);
+int b747_inner_sdc_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int b747_inner_sdc_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define b747_inner_sdc_SZ_ARG 3
+#define b747_inner_sdc_SZ_RES 5
+#define b747_inner_sdc_SZ_IW 0
+#define b747_inner_sdc_SZ_W 0
+int b747_output(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int b747_output_checkout(void);
+void b747_output_release(int mem);
+void b747_output_incref(void);
+void b747_output_decref(void);
+casadi_int b747_output_n_in(void);
+casadi_int b747_output_n_out(void);
+casadi_real b747_output_default_in(casadi_int i);
+const char* b747_output_name_in(casadi_int i);
+const char* b747_output_name_out(casadi_int i);
+const casadi_int* b747_output_sparsity_in(casadi_int i);
+const casadi_int* b747_output_sparsity_out(casadi_int i);
+int b747_output_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int b747_output_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define b747_output_SZ_ARG 2
+#define b747_output_SZ_RES 1
+#define b747_output_SZ_IW 0
+#define b747_output_SZ_W 0
 int b747_plant_xdot(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int b747_plant_xdot_checkout(void);
 void b747_plant_xdot_release(int mem);

@@ -66,5 +66,5 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "c9890e8d7ca5c2d0a0feceb8e544bf077cba7526fea4470111777230171584cc";
+    return "b080c72e758061d149a95a47f4f25a80e9463671303368c7575a0492be90bd5c";
 }

@@ -24,7 +24,7 @@ extern "C" {
 #define REF_BLEND_N_OUT 2
 #define REF_BLEND_N_TEL 6
 #define REF_BLEND_N_STAGES 1
-#define REF_BLEND_SOURCE_HASH "9f7a536f059f661d418073fa0436a16a7f8acceff48101d8ef04a77ed2007603"
+#define REF_BLEND_SOURCE_HASH "b23d98ee49346919db008cbb47e8b0b9400492615551b4f9e1d028fbb6124d8c"
 
 /* loop "coupled": augmented state [x1, x2, x3], inputs [u1, u2] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u1, u2
 """
 
 MODEL = "ref_blend"
-SOURCE_HASH = "9f7a536f059f661d418073fa0436a16a7f8acceff48101d8ef04a77ed2007603"
+SOURCE_HASH = "b23d98ee49346919db008cbb47e8b0b9400492615551b4f9e1d028fbb6124d8c"
 DT = 0.01
 INPUTS = ['x1', 'x2', 'x3']
 OUTPUTS = ['u1', 'u2']

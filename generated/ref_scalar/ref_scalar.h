@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SCALAR_N_OUT 1
 #define REF_SCALAR_N_TEL 6
 #define REF_SCALAR_N_STAGES 1
-#define REF_SCALAR_SOURCE_HASH "d66b8d25a0dce6b8abacf1212141a729679b8ef49a5904a126f6e0db2775d910"
+#define REF_SCALAR_SOURCE_HASH "f5713617fae504844150656f9cd46f018bd1885a3632b0b4dc2e642705fa99d6"
 
 /* loop "cubic": augmented state [x], inputs [u] */
 typedef struct {

@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SERVO_N_OUT 1
 #define REF_SERVO_N_TEL 6
 #define REF_SERVO_N_STAGES 1
-#define REF_SERVO_SOURCE_HASH "80b0e9737b4cf8df166ccd39a8962157b3a42e4f0b729fb3e00e92594b3afb93"
+#define REF_SERVO_SOURCE_HASH "578b2921c4c690a7016e3e777d6e67fa7ecea2b25cf721df4458dcac3e07a590"
 
 /* loop "pitch": augmented state [int_theta, theta, q, z], inputs [u] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_servo"
-SOURCE_HASH = "80b0e9737b4cf8df166ccd39a8962157b3a42e4f0b729fb3e00e92594b3afb93"
+SOURCE_HASH = "578b2921c4c690a7016e3e777d6e67fa7ecea2b25cf721df4458dcac3e07a590"
 DT = 0.005
 INPUTS = ['theta', 'q', 'ref_theta', 'd']
 OUTPUTS = ['u']

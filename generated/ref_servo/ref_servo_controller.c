@@ -96,7 +96,8 @@ static int ref_servo_pitch_step(ref_servo_ws *ws, const double *in, double *tel)
         }
         s->u[j] = u_new[j];
     }
-    /* anti-windup by conditional integration: the servo integrates only while no output saturates */
+    /* anti-windup by conditional integration: the servo integrates only while no output of this loop
+     * saturates */
     if (sat == 0) {
         s->e_int[0] += ws->dt * (s->x[0] - s->ref[0]);
     }

@@ -1,13 +1,284 @@
-"""Boeing 747-100/200 (CR-2144 data, seed §2.3.1): the plant, generated to C with its RK4 integrator.
+"""Boeing 747-100/200: the plant and the seed's multi-loop SDRE guidance and control (seed §3.2, §4.4.2).
 
-The guidance and control loops of seed §4.4.2 are added here by the control-law work (issue 4).
+Loops (each one SDRE stage of one generated controller step, seed Fig. 3.1):
+  path  : [gamma, chi] -> [alpha_c, mu_c], servo on gamma, chi, z         (eq. 4.39, weights eq. 4.40)
+  outer : [alpha, beta, mu] -> [p_c, q_c, r_c], servo on all, z           (eq. 4.37, weights eq. 4.38)
+  inner : [p, q, r] -> [elevator, aileron, rudder], servo on all, z       (eq. 4.34, weights eq. 4.35)
+  speed : [Vt] -> throttle, bias folded by eq. 4.20, u0 = trim throttle    (eq. 4.41-4.43, weights eq. 4.42)
+Every design model is the aircraft's own 6-DOF equations (one source of truth): the wind-frame rates come from
+the chain rule (ftgc_codegen.aircraft.wind_frame), so the default factorisations are exact; the seed's Appendix B
+inner-loop coefficients are kept as the named parameterisation "appendix_b" for comparison.
+The controller does not know the damage unless told: the est_* inputs carry damage estimates (1 = healthy), so
+the default runs are passive fault tolerance as in the seed.
 """
 
-from ftgc_codegen.model import Model
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ftgc_codegen.aircraft.rigid_body import state_derivative
+from ftgc_codegen.aircraft.wind_frame import state_from_wind, wind_rates
+from ftgc_codegen.loop import Auto, Envelope, Given, Loop
+from ftgc_codegen.model import Controller, Model, Stage
 
 from .aircraft import make_aircraft
 
+DEG = np.pi / 180.0
+AC = make_aircraft()
+PARAMS = AC.param_names  # damage parameters of the plant (Λ per surface, thrust per engine, aero scale)
+
+# Envelope of the design points (healthy and damaged: Λ down to the seed's 50 % elevator, 20 % aileron/rudder).
+FLIGHT = {"Vt": (120.0, 190.0), "alpha": (-1.0 * DEG, 10.0 * DEG), "beta": (-4.0 * DEG, 4.0 * DEG),
+          "mu": (-30.0 * DEG, 30.0 * DEG), "gamma": (-6.0 * DEG, 3.0 * DEG), "h": (0.0, 3500.0),
+          "throttle": (0.05, 0.8)}
+DAMAGE = {"lam_elevator_in": (0.5, 1.0), "lam_elevator_out": (0.5, 1.0), "lam_aileron": (0.8, 1.0),
+          "lam_rudder": (0.8, 1.0), "k_thrust_1": (0.8, 1.0), "k_thrust_2": (0.8, 1.0), "k_thrust_3": (0.8, 1.0),
+          "k_thrust_4": (0.8, 1.0), "k_aero": (1.0, 1.0)}
+LIM = {s.name: (s.lo, s.hi, s.rate) for s in AC.inputs}
+
+# Control weights that differ from the seed (evidence in the closing note of the control-law issue): with exact
+# factorisations the alpha channel of the path loop has b = L_alpha / (m V) ~ 0.7 1/s, so the seed's R_alpha = 1e8
+# (eq. 4.40) gives a gamma bandwidth of (Q b^2 / R)^(1/4) ~ 0.03 rad/s (gamma barely moves in a 10 s doublet); the
+# seed's R_p = 100 (eq. 4.38) puts the bank loop (~0.3 rad/s) within a factor 2 of the course loop, which then
+# oscillates. Chosen: gamma ~ 0.4 rad/s, bank ~ 1 rad/s, course ~ 0.14 rad/s (the seed's R_mu kept).
+SEED_PATH_R, SEED_OUTER_R = (1e8, 1e3), (100.0, 0.1, 0.01)
+PATH_R, OUTER_R = (2e3, 1e3), (1.0, 0.1, 0.01)
+
+
+def _sym(names: list[str]) -> dict[str, ca.SX]:
+    return {n: ca.SX.sym(n) for n in names}
+
+
+def _xdot(s: dict[str, ca.SX], u: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """Plant state and its derivative at wind-frame variables s (chi = 0: nothing below depends on heading)."""
+    x = state_from_wind(s["Vt"], s["alpha"], s["beta"], s["mu"], s["gamma"], 0.0, s["p"], s["q"], s["r"], s["h"])
+    p = ca.vertcat(*[s[n] for n in PARAMS])
+    return x, state_derivative(AC, x, u, p)
+
+
+def inner_loop() -> Loop:
+    """Body rates by the surfaces: p', q', r' from the moment equations (eq. 2.27 with the full tensor)."""
+    st = _sym(["p", "q", "r"])
+    u = _sym(["elevator", "aileron", "rudder"])
+    th = _sym(["Vt", "alpha", "beta", "mu", "gamma", "h", "throttle", *PARAMS, "elevator_trim", "aileron_trim",
+               "rudder_trim"])
+    s = {**st, **th}
+    _, xd = _xdot(s, ca.vertcat(th["throttle"], u["elevator"], u["aileron"], u["rudder"]))
+    f = xd[6:9]
+    u0 = ca.vertcat(th["elevator_trim"], th["aileron_trim"], th["rudder_trim"])  # operating point (cf. eq. 4.43)
+    return Loop(
+        name="inner", states=list(st.values()), inputs=list(u.values()), params=list(th.values()), f=f,
+        Q=[1e3, 1e3, 1e5, 0.0, 0.0, 0.0], R=[0.01, 0.01, 0.01],  # seed eq. 4.35
+        track=["p", "q", "r"], z0=1.0, lam=1e4, u0=u0,  # a44 = -1e4 (eq. B.35)
+        factorisations={"exact": Auto(), "appendix_b": _appendix_b_inner(st, u, th)},
+        u_lo=[LIM[k][0] for k in ("elevator", "aileron", "rudder")],
+        u_hi=[LIM[k][1] for k in ("elevator", "aileron", "rudder")],
+        u_rate=[LIM[k][2] for k in ("elevator", "aileron", "rudder")],
+        envelope=Envelope(ranges={"p": (-0.2, 0.2), "q": (-0.1, 0.1), "r": (-0.1, 0.1),
+                                  "elevator": (-0.3, 0.3), "aileron": (-0.3, 0.3), "rudder": (-0.3, 0.3),
+                                  **{k: FLIGHT[k] for k in ("Vt", "alpha", "beta", "mu", "gamma", "h", "throttle")},
+                                  **DAMAGE}, slice=("Vt", "alpha"), samples=1500),
+    )
+
+
+def _appendix_b_inner(st: dict, u: dict, th: dict) -> Given:
+    """The seed's inner-loop SDC (eq. 4.34, B.26-B.43) as written: a_ij on p, r, z only, b_ij from the control
+    derivatives; gyroscopic terms c_i as in Stevens & Lewis (the seed's c1..c9). It drops the q column and uses
+    constant control derivatives, so `check` reports its residual (expected; the default is exact)."""
+    m, I = AC.mass_properties(ca.vertcat(*[th[n] for n in PARAMS]))
+    Ix, Iy, Iz, Ixz = float(I[0, 0]), float(I[1, 1]), float(I[2, 2]), -float(I[0, 2])
+    G = Ix * Iz - Ixz**2
+    c1 = ((Iy - Iz) * Iz - Ixz**2) / G
+    c2 = (Ix - Iy + Iz) * Ixz / G
+    c3, c4 = Iz / G, Ixz / G
+    c5, c6, c7 = (Iz - Ix) / Iy, Ixz / Iy, 1.0 / Iy
+    c8 = (Ix * (Ix - Iy) + Ixz**2) / G
+    p, q, r = st["p"], st["q"], st["r"]
+    z0 = 1.0
+    # bias terms (B.28, B.31, B.34): the moments at zero rates and surfaces, from the aircraft's own aero
+    s0 = {**{k: 0.0 * v for k, v in st.items()}, **th}
+    _, xd0 = _xdot(s0, ca.vertcat(th["throttle"], 0, 0, 0))
+    A = ca.SX.zeros(3, 3)
+    A[0, 0], A[0, 2] = c2 * q, c1 * q  # B.26, B.27
+    A[1, 0], A[1, 2] = -c6 * p + c5 * r, c6 * r  # B.29, B.30
+    A[2, 0], A[2, 2] = c8 * q, -c2 * q  # B.32, B.33
+    # control derivatives b_ij (B.36-B.40): d(moment)/d(surface) at zero surfaces
+    s1 = {**st, **th}
+    uu = ca.vertcat(u["elevator"], u["aileron"], u["rudder"])
+    _, xd1 = _xdot(s1, ca.vertcat(th["throttle"], uu))
+    Bfull = ca.substitute(ca.jacobian(xd1[6:9], uu), uu, ca.DM.zeros(3))
+    B = ca.SX.zeros(3, 3)
+    B[0, 1], B[0, 2] = Bfull[0, 1], Bfull[0, 2]
+    B[1, 0] = Bfull[1, 0]
+    B[2, 1], B[2, 2] = Bfull[2, 1], Bfull[2, 2]
+    return Given(A=A, B=B, a_z=xd0[6:9] / z0)
+
+
+def outer_loop() -> Loop:
+    """alpha, beta, mu by the body rates (eq. 4.37): alpha', beta' from A.10/A.16, mu' by the chain rule."""
+    st = _sym(["alpha", "beta", "mu"])
+    u = _sym(["p", "q", "r"])
+    th = _sym(["Vt", "gamma", "h", "throttle", "elevator", "aileron", "rudder", *PARAMS])
+    s = {**st, **u, **th}
+    x, xd = _xdot(s, ca.vertcat(th["throttle"], th["elevator"], th["aileron"], th["rudder"]))
+    mu_dot = wind_rates(x, xd)[2]
+    f = ca.vertcat(xd[1], xd[2], mu_dot)
+    return Loop(
+        name="outer", states=list(st.values()), inputs=list(u.values()), params=list(th.values()), f=f,
+        Q=[1.0, 1.0, 1.0, 0.0, 0.0, 0.0], R=OUTER_R,  # seed eq. 4.38: Q as the seed; R see OUTER_R
+        track=["alpha", "beta", "mu"], z0=1.0, lam=1e3,  # a44 = -1e3 (eq. B.60)
+        factorisations={"exact": Auto()},
+        u_lo=[-0.3, -0.15, -0.15], u_hi=[0.3, 0.15, 0.15], u_rate=[0.5, 0.3, 0.3],
+        envelope=Envelope(ranges={"alpha": FLIGHT["alpha"], "beta": FLIGHT["beta"], "mu": FLIGHT["mu"],
+                                  "p": (-0.2, 0.2), "q": (-0.1, 0.1), "r": (-0.1, 0.1),
+                                  **{k: FLIGHT[k] for k in ("Vt", "gamma", "h", "throttle")},
+                                  "elevator": (-0.2, 0.2), "aileron": (-0.2, 0.2), "rudder": (-0.2, 0.2),
+                                  **DAMAGE}, slice=("alpha", "mu"), samples=1500),
+    )
+
+
+def path_loop() -> Loop:
+    """gamma, chi by alpha and mu (eq. 4.39): rates by the chain rule; non-affine in alpha, so B(x, u) is the
+    exact divided difference in u, evaluated at the previous command in the C step."""
+    st = _sym(["gamma", "chi"])
+    u = _sym(["alpha", "mu"])
+    th = _sym(["Vt", "beta", "h", "p", "q", "r", "throttle", "elevator", "aileron", "rudder", *PARAMS,
+               "alpha_trim"])
+    s = {**st, **u, **th}
+    x = state_from_wind(s["Vt"], s["alpha"], s["beta"], s["mu"], s["gamma"], s["chi"], s["p"], s["q"], s["r"],
+                        s["h"])
+    pv = ca.vertcat(*[s[n] for n in PARAMS])
+    xd = state_derivative(AC, x, ca.vertcat(th["throttle"], th["elevator"], th["aileron"], th["rudder"]), pv)
+    w = wind_rates(x, xd)
+    f = ca.vertcat(w[0], w[1])
+    return Loop(
+        name="path", states=list(st.values()), inputs=list(u.values()), params=list(th.values()), f=f,
+        Q=[100.0, 100.0, 0.0, 0.0], R=PATH_R,  # seed eq. 4.40: Q as the seed; R see PATH_R
+        track=["gamma", "chi"], z0=1.0, lam=1e3, u0=ca.vertcat(th["alpha_trim"], 0.0),
+        factorisations={"exact": Auto()},
+        u_lo=[-2.0 * DEG, -30.0 * DEG], u_hi=[12.0 * DEG, 30.0 * DEG], u_rate=[3.0 * DEG, 10.0 * DEG],
+        envelope=Envelope(ranges={"gamma": FLIGHT["gamma"], "chi": (-np.pi, np.pi), "alpha": FLIGHT["alpha"],
+                                  "mu": FLIGHT["mu"], "Vt": FLIGHT["Vt"], "beta": FLIGHT["beta"],
+                                  "h": FLIGHT["h"], "p": (-0.05, 0.05), "q": (-0.05, 0.05), "r": (-0.05, 0.05),
+                                  "throttle": FLIGHT["throttle"], "elevator": (-0.2, 0.2),
+                                  "aileron": (-0.2, 0.2), "rudder": (-0.2, 0.2), **DAMAGE},
+                          slice=("alpha", "mu"), samples=1500),
+    )
+
+
+def speed_loop() -> Loop:
+    """Vt by throttle (eq. 4.41): scalar, the bias folded into the Vt column by eq. 4.20 (Vt never vanishes);
+    throttle = throttle_trim - K(Vt)(Vt - V_cmd) (eq. 4.43)."""
+    st = _sym(["Vt"])
+    u = _sym(["throttle"])
+    th = _sym(["alpha", "beta", "mu", "gamma", "h", "p", "q", "r", "elevator", "aileron", "rudder",
+               "throttle_trim", *PARAMS])
+    s = {**st, **th}
+    _, xd = _xdot(s, ca.vertcat(u["throttle"], th["elevator"], th["aileron"], th["rudder"]))
+    return Loop(
+        name="speed", states=[st["Vt"]], inputs=[u["throttle"]], params=list(th.values()), f=xd[0:1],
+        Q=[0.1], R=[0.01],  # seed eq. 4.42
+        bias_divide="Vt", u0=th["throttle_trim"],
+        factorisations={"exact": Auto()},
+        u_lo=[LIM["throttle"][0]], u_hi=[LIM["throttle"][1]], u_rate=[LIM["throttle"][2]],
+        envelope=Envelope(ranges={"Vt": FLIGHT["Vt"], "throttle": (0.0, 1.0), "throttle_trim": (0.05, 0.8),
+                                  **{k: FLIGHT[k] for k in ("alpha", "beta", "mu", "gamma", "h")},
+                                  "p": (-0.05, 0.05), "q": (-0.05, 0.05), "r": (-0.05, 0.05),
+                                  "elevator": (-0.2, 0.2), "aileron": (-0.2, 0.2), "rudder": (-0.2, 0.2),
+                                  **DAMAGE}, slice=("Vt", "gamma"), samples=1500),
+    )
+
+
+INPUTS = ["Vt", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "xe", "ye", "h",  # plant state
+          "throttle_applied", "elevator_applied", "aileron_applied", "rudder_applied",  # last applied controls
+          *[f"est_{n}" for n in PARAMS],  # damage estimates (1 = healthy; passive FTC keeps them at 1)
+          "throttle_trim", "alpha_trim", "elevator_trim", "aileron_trim", "rudder_trim",  # operating point
+          "V_cmd", "gamma_cmd", "chi_cmd",  # flight-path commands (guidance or external)
+          "mode_rates", "p_cmd", "q_cmd", "r_cmd",  # mode_rates = 1: the inner loop tracks p/q/r_cmd directly
+          # mode_guidance = 1: V/gamma/chi commands from ZEM guidance on a glide slope with flare (seed §3.5)
+          "mode_guidance", "t", "gs_x0", "gs_y0", "gs_h0", "gs_heading", "gs_gamma_deg", "gs_h_flare",
+          "gs_tau_flare", "gs_speed", "gs_t0", "gs_damaged_target"]
+
+# ZEM guidance gains for the B747 (the seed gives N, t_go only for the UAV, Table 4.2). The time constants are
+# those of the closed flight-path and speed loops (measured on the fpa doublet); N and t_go set how hard the
+# aircraft is pulled onto the path: 1 m of vertical miss asks for N tau_g / (V t_go^2) ~ 0.02 deg of gamma.
+GUIDANCE_GAINS = dict(N=2.0, tgo=15.0, tau_v=10.0, tau_gamma=6.0, tau_chi=8.0)
+GUIDANCE_TGO_FLARE = 8.0  # t_go below 300 m shrinks linearly to this at the ground
+GUIDANCE_LIMITS = dict(v_min=120.0, v_max=180.0, gamma_max=8.0 * DEG, dchi_max=20.0 * DEG)
+
+
+def controller(loops: dict[str, Loop], dt: float = 0.02) -> Controller:
+    from ftgc_codegen.aircraft.rigid_body import flight_path_angles
+
+    i = {n: ca.SX.sym(n) for n in INPUTS}
+    x = ca.vertcat(*[i[n] for n in INPUTS[:12]])
+    gamma, chi, mu = flight_path_angles(x)
+    est = [i[f"est_{n}"] for n in PARAMS]
+    ua = [i[n] for n in ("throttle_applied", "elevator_applied", "aileron_applied", "rudder_applied")]
+    # guidance inside the controller step (code-generated with the loops)
+    from ftgc_codegen.guidance import (CommandLimits, GlideSlope, GuidanceGains, TargetState, Trajectory,
+                                       zem_commands)
+
+    traj = Trajectory([GlideSlope(i["gs_gamma_deg"], i["gs_h_flare"], i["gs_tau_flare"])], speed=i["gs_speed"],
+                      start=(i["gs_x0"], i["gs_y0"], i["gs_h0"]), heading_deg=i["gs_heading"], t0=i["gs_t0"])
+    d = ca.vertcat(i["xe"], i["ye"], i["h"])
+    # The virtual target sits at the aircraft's along-track projection on the path (seed eq. 3.31-3.32: the target
+    # must not outrun an impaired aircraft): a schedule in time is lost once the damaged aircraft cannot keep the
+    # reference speed, and the flare would then be flown at the wrong place. Its speed is the reference speed,
+    # or the aircraft's own (eq. 3.31-3.32 literally) with gs_damaged_target = 1.
+    P, dP, ddP, _ = traj.nearest(d)
+    hor = ca.sqrt(dP[0] ** 2 + dP[1] ** 2)
+    V_t = i["gs_speed"] + i["gs_damaged_target"] * (i["Vt"] - i["gs_speed"])
+    U_t = V_t * hor / ca.sqrt(hor**2 + dP[2] ** 2)  # ground speed along the path
+    target = TargetState(P, U_t * dP / hor, U_t**2 * ddP / hor**2)
+    # t_go shrinks near the ground so the flare (time constant ~3.5 s) is followed, not smoothed away
+    tgo = GUIDANCE_TGO_FLARE + (GUIDANCE_GAINS["tgo"] - GUIDANCE_TGO_FLARE) * ca.fmin(1.0, ca.fmax(0.0, i["h"]) / 300.0)
+    g = zem_commands(d, i["Vt"], gamma, chi, target, GuidanceGains(**GUIDANCE_GAINS),
+                     CommandLimits(**GUIDANCE_LIMITS), tgo=tgo)
+    mg = i["mode_guidance"]
+    V_c = mg * g.vc + (1 - mg) * i["V_cmd"]
+    gamma_c = mg * g.gamma_c + (1 - mg) * i["gamma_cmd"]
+    chi_c = mg * g.chi_c + (1 - mg) * i["chi_cmd"]
+    above, right = traj.distance(d)
+    # course error wrapped to (-pi, pi] so the chi servo never sees a 2 pi jump
+    dchi = ca.atan2(ca.sin(chi - chi_c), ca.cos(chi - chi_c))
+    speed = Stage(loops["speed"], x=i["Vt"], setpoint=V_c,
+                  theta=ca.vertcat(i["alpha"], i["beta"], mu, gamma, i["h"], i["p"], i["q"], i["r"], *ua[1:],
+                                   i["throttle_trim"], *est))
+    path = Stage(loops["path"], x=ca.vertcat(gamma, chi_c + dchi), ref=ca.vertcat(gamma_c, chi_c),
+                 freeze_on=(),
+                 theta=ca.vertcat(i["Vt"], i["beta"], i["h"], i["p"], i["q"], i["r"], speed.u[0], *ua[1:], *est,
+                                  i["alpha_trim"]))
+    outer = Stage(loops["outer"], x=ca.vertcat(i["alpha"], i["beta"], mu),
+                  ref=ca.vertcat(path.u[0], 0.0, path.u[1]),  # beta command 0: coordinated flight (seed §4.4.2)
+                  freeze_on=("inner",),
+                  theta=ca.vertcat(i["Vt"], gamma, i["h"], speed.u[0], *ua[1:], *est))
+    m = i["mode_rates"]
+    rate_ref = ca.vertcat(*[m * i[c] + (1 - m) * outer.u[k] for k, c in enumerate(("p_cmd", "q_cmd", "r_cmd"))])
+    inner = Stage(loops["inner"], x=ca.vertcat(i["p"], i["q"], i["r"]), ref=rate_ref,
+                  theta=ca.vertcat(i["Vt"], i["alpha"], i["beta"], mu, gamma, i["h"], speed.u[0], *est,
+                                   i["elevator_trim"], i["aileron_trim"], i["rudder_trim"]))
+    outputs = ca.vertcat(speed.u[0], inner.u, path.u, rate_ref, V_c, gamma_c, chi_c, above, right)
+    return Controller(list(i.values()), [speed, path, outer, inner], outputs,
+                      ["throttle", "elevator", "aileron", "rudder", "alpha_cmd", "mu_cmd", "p_cmd_out",
+                       "q_cmd_out", "r_cmd_out", "V_cmd_out", "gamma_cmd_out", "chi_cmd_out", "gs_above_m",
+                       "gs_right_m"], dt=dt)
+
 
 def define() -> Model:
-    return Model("b747", loops=[], plant=make_aircraft(),
-                 description="Boeing 747-100/200, CR-2144 derivatives, seed reduced aero structure (eq. 2.39-2.44)")
+    loops = {"speed": speed_loop(), "path": path_loop(), "outer": outer_loop(), "inner": inner_loop()}
+    return Model("b747", loops=list(loops.values()), controller=controller(loops), plant=AC,
+                 description="Boeing 747-100/200 (CR-2144): speed, flight-path, outer and inner SDRE loops")
+
+
+def reference_touchdown_x(gs: dict) -> float:
+    """Ground distance along the path where the reference glide slope + exponential flare reaches h = 0 (the
+    runway threshold of the approach scenario)."""
+    import math
+
+    g = math.radians(gs["gs_gamma_deg"])
+    U = gs["gs_speed"] * math.cos(g)
+    h_off = gs["gs_h_flare"] + U * gs["gs_tau_flare"] * math.tan(g)
+    s_flare = (gs["gs_h0"] - gs["gs_h_flare"]) / -math.tan(g)
+    return gs["gs_x0"] + s_flare + U * gs["gs_tau_flare"] * math.log((gs["gs_h_flare"] - h_off) / -h_off)

@@ -242,7 +242,8 @@ def build_c6(
         dr = d[seg]
         sgn = ca.if_else(dr >= 0, -1, 1)
         lat = ca.vertcat(1, sgn, 1, sgn, 1, sgn)
-        c6 = c6 + g[seg] * gain * lat * tab("rud", a, sgn * b, -ca.fabs(dr))
+        # -|δ| written as s·δ (same value): its AD derivative at δ = 0 is s, where fabs' would be 0 and stall a trim
+        c6 = c6 + g[seg] * gain * lat * tab("rud", a, sgn * b, sgn * dr)
 
     # Flaps (per-degree derivatives) and gear (README "Flaps and gear").
     for k, s in enumerate(("FLAPLOB", "FLAPLIB", "FLAPRIB", "FLAPROB")):

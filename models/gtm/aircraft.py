@@ -19,12 +19,16 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
 from ftgc_codegen.aircraft.base import Aircraft, InputSpec
 from ftgc_codegen.errors import ModelDefinitionError
+
+if TYPE_CHECKING:
+    from ftgc_codegen.aircraft.trim import ControlMap
 
 from . import aero
 from .data import GTMData, load
@@ -44,6 +48,7 @@ class RuntimeInput:
     name: str
     symbol: ca.SX
     values: Callable[[], np.ndarray]
+    dm: Callable[[], ca.DM] | None = None  # the same values as a cached DM (rigid_body.runtime_values uses it)
 
 
 def _deg(lo: float, hi: float) -> tuple[float, float]:
@@ -76,7 +81,7 @@ class GTM(Aircraft):
     """NASA GTM T-2 with damage case 0..6 as a parameter (README "Damage cases")."""
 
     name = "gtm"
-    param_names = ("damage_case", "gear")
+    param_names = ("case", "gear")  # "case" is the shared damage keyword (aircraft/damage.py: case=6@T)
     param_defaults = (0.0, 0.0)
 
     def __init__(
@@ -88,7 +93,7 @@ class GTM(Aircraft):
         self._source = tables
         self._values: np.ndarray | None = None
         self._dm: ca.DM | None = None
-        self.runtime_inputs = (RuntimeInput("tables", self.tables, self.table_values),)
+        self.runtime_inputs = (RuntimeInput("tables", self.tables, self.table_values, self.table_dm),)
         prm = load_params()
         self._base = prm["base"]
         self._damage_models = prm["damage_models"]
@@ -196,14 +201,30 @@ class GTM(Aircraft):
         return ca.Function("gtm_forces_moments", [x, u, p, self.tables], [f, m], ["x", "u", "p", "tables"], ["F", "M"])
 
     def plant_function(self) -> ca.Function:
-        """f_gtm(x, u, p, tables) -> xdot via the shared rigid-body equations (ftgc_codegen.aircraft.rigid_body)."""
-        from ftgc_codegen.aircraft.rigid_body import state_derivative
+        """f_gtm(x, u, p, tables) -> xdot: the shared rigid-body equations, rigid_body.dynamics(self)."""
+        from ftgc_codegen.aircraft.rigid_body import dynamics
 
-        x = ca.SX.sym("x", 12)
-        u = ca.SX.sym("u", len(self.inputs))
-        p = ca.SX.sym("p", len(self.param_names))
-        xdot = state_derivative(self, x, u, p)
-        return ca.Function("f_gtm", [x, u, p, self.tables], [xdot], ["x", "u", "p", "tables"], ["xdot"])
+        return dynamics(self)
+
+    def trim_controls(self, stabilizer: float = 0.0, flap: float = 0.0) -> ControlMap:
+        """Trim unknowns (elevator, aileron, rudder, throttle): the four elevator segments move together, both
+        throttles together; stabilizer and flaps are held [rad] (NASA's level-flight trim locus in
+        data/gtm/nasa_trim_locus.png is elevator + throttle at stabilizer 0, flaps 0). u = offset + M v."""
+        from ftgc_codegen.aircraft.trim import ControlMap
+
+        names = self.input_names
+        m = np.zeros((len(names), 4))
+        off = np.zeros(len(names))
+        for i, n in enumerate(names):
+            if n.startswith("elev"):
+                m[i, 0] = 1.0
+            elif n in ("aileron", "rudder"):
+                m[i, 1 if n == "aileron" else 2] = 1.0
+            elif n.startswith("throttle"):
+                m[i, 3] = 1.0
+        off[names.index("stabilizer")] = stabilizer
+        off[names.index("flap")] = flap
+        return ControlMap(("elevator", "aileron", "rudder", "throttle"), m, off)
 
 
 def make_aircraft(

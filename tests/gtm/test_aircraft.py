@@ -132,7 +132,7 @@ def test_interface_shape(ac) -> None:
         "throttle_l",
         "throttle_r",
     )
-    assert ac.param_names == ("damage_case", "gear") and ac.param_defaults == (0.0, 0.0)
+    assert ac.param_names == ("case", "gear") and ac.param_defaults == (0.0, 0.0)
     sym = make_aircraft(ac.table_values(), elevator="symmetric")
     assert sym.input_names[0] == "elevator" and len(sym.inputs) == 7
     x = np.zeros(12)

@@ -5,7 +5,10 @@ These run without NASA's file (they write stand-ins to tmp_path); the byte-flipp
 
 from __future__ import annotations
 
+import os
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -100,3 +103,23 @@ def test_resolution_forms(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> No
     assert loaded["C6_bas.data"].shape == (32, 27, 6)
     assert "Polynominal Fit Aero database" in loaded.version
     assert data.load() is loaded  # cached
+
+
+@pytest.mark.parametrize("where", ["missing", "unset", "other_model"])
+def test_cli_trim_gtm_data_errors_are_one_line(tmp_path: Path, where: str) -> None:
+    """ftgc-gen trim gtm --gtm-data PATH: a missing file is data.py's one-line DataFileError, exit non-zero, no
+    traceback (needs no data)."""
+    env = {k: v for k, v in os.environ.items() if k != data.ENV_VAR}
+    args = ["gtm", "--alt", "800", "--alt-unit", "ft", "--speed", "100", "--speed-unit", "kt"]
+    if where == "missing":
+        args += ["--gtm-data", str(tmp_path / "nope.mat")]
+        want = "NASA GTM aero database not found"
+    elif where == "unset":
+        want = "NASA GTM aero database not configured"
+    else:
+        args = ["b747", "--alt", "3000", "--speed", "150", "--gtm-data", str(tmp_path)]
+        want = "--gtm-data applies to the gtm model only"
+    cp = subprocess.run([sys.executable, "-m", "ftgc_codegen.cli", "trim", *args], capture_output=True, text=True,
+                        cwd=Path(__file__).resolve().parents[2], env=env, timeout=120)
+    assert cp.returncode != 0 and "Traceback" not in cp.stderr
+    assert want in cp.stderr and len(cp.stderr.strip().splitlines()) == 1
