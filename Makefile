@@ -14,10 +14,10 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
-# Main job: until the damaged-B747 approach scenario lands, the reference servo scenario (z bias + integral servo).
+# Main job: the damaged-B747 approach (seed Fig. 4.26-4.30): plots and metrics in out/b747-approach/.
 run: setup
 	$(BIN)/ftgc-gen build
-	$(BIN)/ftgc-gen sim ref-servo-step --out out/ref-servo-step
+	$(BIN)/ftgc-gen sim b747-approach --out out/b747-approach
 
 test: setup
 	$(BIN)/ruff check ftgc_codegen models tests
@@ -44,3 +44,19 @@ bench: setup
 
 clean:
 	rm -rf build out
+
+# ---- reliability (issue 7): fuzzing, sanitizers, -Werror; driver in ftgc_codegen/fuzz.py, harnesses in tests/c/
+.PHONY: fuzz sanitize werror
+
+# On demand: 1 000 000 Riccati cases and 1 000 000 steps of every generated controller (counts are printed).
+fuzz: setup
+	$(BIN)/python -m ftgc_codegen.fuzz riccati --cases 1000000
+	$(BIN)/python -m ftgc_codegen.fuzz controller --steps 1000000
+
+# CI: all generated C and the harnesses with -Werror, then every generated controller and the Riccati
+# harness built with -fsanitize=address,undefined -fno-omit-frame-pointer -g and run; must be clean.
+sanitize: setup werror
+	$(BIN)/python -m ftgc_codegen.fuzz sanitize
+
+werror: setup
+	$(BIN)/python -m ftgc_codegen.fuzz werror

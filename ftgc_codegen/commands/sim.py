@@ -45,7 +45,10 @@ def run(args: argparse.Namespace) -> int:
     out = args.out or Path("out") / s.name
     files = write_outputs(s, res, out, {"duration_s": duration})
     if args.json:
-        print(json.dumps({"scenario": s.name, "out": str(out), "metrics": res.metrics}, indent=2))
+        from ..scenarios.base import json_safe
+
+        print(json.dumps({"scenario": s.name, "out": str(out), "metrics": json_safe(res.metrics)}, indent=2,
+                         allow_nan=False))
     else:
         print(f"{s.name}: {s.description}")
         for k, v in res.metrics.items():

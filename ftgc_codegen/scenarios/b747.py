@@ -113,6 +113,10 @@ def _rms(e: np.ndarray) -> float:
     return float(np.sqrt(np.mean(e**2))) if e.size else float("nan")
 
 
+def _maxabs(e: np.ndarray) -> float:
+    return float(np.abs(e).max()) if e.size else float("nan")
+
+
 def _rate_doublets(duration_s: float = 50.0, damage: str = "elevator=0.5@5, aileron=0.8@5, rudder=0.8@5") -> SimResult:
     """Seed Fig. 4.19-4.24: p, q, r doublets tracked by the inner loop, healthy and with 50 % elevator, 20 %
     aileron and 20 % rudder loss of effectiveness from 5 s (Lambda = 0.5, 0.8, 0.8)."""
@@ -215,11 +219,11 @@ def _approach(duration_s: float = 300.0, damage: str = APPROACH_DAMAGE) -> SimRe
     metrics = {
         "damage": damage,
         "gamma_rms_error_after_30s_deg": _rms(eg[after]),
-        "gamma_max_error_after_30s_deg": float(np.abs(eg[after]).max()),
+        "gamma_max_error_after_30s_deg": _maxabs(eg[after]),
         "airspeed_max_error_mps": float(np.abs(ev).max()),
         "airspeed_rms_error_mps": _rms(ev),
         "glide_slope_deviation_rms_after_30s_m": _rms(series["gs_above_m"][after]),
-        "glide_slope_deviation_max_after_30s_m": float(np.abs(series["gs_above_m"][after]).max()),
+        "glide_slope_deviation_max_after_30s_m": _maxabs(series["gs_above_m"][after]),
         "reached_threshold": landed,
         "touchdown_time_s": float(t[-1]),
         "touchdown_sink_rate_mps": float(-hdot[-1]),

@@ -50,6 +50,21 @@ def get_scenario(name: str) -> Scenario:
     return SCENARIOS[name]
 
 
+def json_safe(v):
+    """Metrics as strict JSON: non-finite floats become null (a short run may have no 'after 30 s' window)."""
+    if isinstance(v, dict):
+        return {k: json_safe(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [json_safe(x) for x in v]
+    if isinstance(v, (float, np.floating)):
+        return float(v) if np.isfinite(v) else None
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.bool_):
+        return bool(v)
+    return v
+
+
 def write_outputs(s: Scenario, res: SimResult, out: Path, params: dict) -> list[Path]:
     import matplotlib
 
@@ -64,7 +79,8 @@ def write_outputs(s: Scenario, res: SimResult, out: Path, params: dict) -> list[
         w.writerow(names)
         for k in range(n):
             w.writerow([f"{res.series[c][k]:.10g}" for c in names])
-    (out / "metrics.json").write_text(json.dumps(res.metrics, indent=2, sort_keys=True) + "\n")
+    (out / "metrics.json").write_text(json.dumps(json_safe(res.metrics), indent=2, sort_keys=True, allow_nan=False)
+                                      + "\n")
     (out / "run.json").write_text(json.dumps({"scenario": s.name, "params": params}, indent=2) + "\n")
     written = [out / "timeseries.csv", out / "metrics.json", out / "run.json"]
     t = res.series["t_s"]

@@ -27,7 +27,7 @@ extern "C" {
 #define B747_N_OUT 14
 #define B747_N_TEL 24
 #define B747_N_STAGES 4
-#define B747_SOURCE_HASH "b080c72e758061d149a95a47f4f25a80e9463671303368c7575a0492be90bd5c"
+#define B747_SOURCE_HASH "d4c2cf6e96bec548d8aa3b9d925080fa5c6440ceef61e2810781af7fb0b0e110"
 
 /* loop "speed": augmented state [Vt], inputs [throttle] */
 typedef struct {

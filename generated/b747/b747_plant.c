@@ -66,5 +66,5 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "b080c72e758061d149a95a47f4f25a80e9463671303368c7575a0492be90bd5c";
+    return "d4c2cf6e96bec548d8aa3b9d925080fa5c6440ceef61e2810781af7fb0b0e110";
 }

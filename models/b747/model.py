@@ -91,8 +91,7 @@ def _appendix_b_inner(st: dict, u: dict, th: dict) -> Given:
     G = Ix * Iz - Ixz**2
     c1 = ((Iy - Iz) * Iz - Ixz**2) / G
     c2 = (Ix - Iy + Iz) * Ixz / G
-    c3, c4 = Iz / G, Ixz / G
-    c5, c6, c7 = (Iz - Ix) / Iy, Ixz / Iy, 1.0 / Iy
+    c5, c6 = (Iz - Ix) / Iy, Ixz / Iy
     c8 = (Ix * (Ix - Iy) + Ixz**2) / G
     p, q, r = st["p"], st["q"], st["r"]
     z0 = 1.0
@@ -217,8 +216,7 @@ def controller(loops: dict[str, Loop], dt: float = 0.02) -> Controller:
     est = [i[f"est_{n}"] for n in PARAMS]
     ua = [i[n] for n in ("throttle_applied", "elevator_applied", "aileron_applied", "rudder_applied")]
     # guidance inside the controller step (code-generated with the loops)
-    from ftgc_codegen.guidance import (CommandLimits, GlideSlope, GuidanceGains, TargetState, Trajectory,
-                                       zem_commands)
+    from ftgc_codegen.guidance import CommandLimits, GlideSlope, GuidanceGains, TargetState, Trajectory, zem_commands
 
     traj = Trajectory([GlideSlope(i["gs_gamma_deg"], i["gs_h_flare"], i["gs_tau_flare"])], speed=i["gs_speed"],
                       start=(i["gs_x0"], i["gs_y0"], i["gs_h0"]), heading_deg=i["gs_heading"], t0=i["gs_t0"])

@@ -1,0 +1,129 @@
+"""B747 guidance and control (issue 4): generated gains vs LQR at trim, closed-loop tracking with and without damage."""
+
+import casadi as ca
+import control
+import numpy as np
+import pytest
+import scipy.linalg
+
+from ftgc_codegen.aircraft.rigid_body import flight_path_angles
+from ftgc_codegen.aircraft.trim import trim
+from ftgc_codegen.build import build
+from ftgc_codegen.envelope import variables
+from ftgc_codegen.factor import augment, factorise, weights
+from ftgc_codegen.registry import load_model
+from ftgc_codegen.runtime import load_controller
+from ftgc_codegen.scenarios.b747 import _doublet, fly
+
+DEG = np.pi / 180
+
+
+@pytest.fixture(scope="module")
+def setup():
+    build("b747")
+    m = load_model("b747")
+    return m, load_controller("b747"), trim(m.plant, 3000.0, 150.0)
+
+
+def _frozen(loop):
+    sdc = factorise(loop)
+    Aa, Ba = augment(loop, sdc)
+    Qa, R = weights(loop)
+    return ca.Function("frozen", [ca.vertcat(*variables(loop))], [Aa, Ba, Qa, R])
+
+
+def test_each_loop_gain_equals_lqr_at_trim(setup):
+    """At the 3000 m / 150 m/s trim, one controller step from cold: every loop's C gain equals scipy's CARE gain
+    and python-control's lqr on the same frozen (A, B, Q, R), to 1e-8 relative."""
+    m, ctrl, tr = setup
+    from models.b747.model import INPUTS
+
+    x = np.array(tr.x)
+    gamma, chi, mu = (float(v) for v in flight_path_angles(x))
+    inp = dict.fromkeys(INPUTS, 0.0)
+    inp.update(dict(zip(INPUTS[:12], x)))
+    inp.update(throttle_applied=tr.u[0], elevator_applied=tr.u[1], aileron_applied=tr.u[2],
+               rudder_applied=tr.u[3], throttle_trim=tr.u[0], alpha_trim=x[1], elevator_trim=tr.u[1],
+               aileron_trim=tr.u[2], rudder_trim=tr.u[3], V_cmd=150.0)
+    for n in m.plant.param_names:
+        inp[f"est_{n}"] = 1.0
+    ctrl.reset()
+    out = ctrl.step([inp[n] for n in INPUTS]).copy()
+    th_u, de, da, dr = out[0], tr.u[1], tr.u[2], tr.u[3]
+    vals = {"Vt": x[0], "alpha": x[1], "beta": x[2], "p": 0, "q": 0, "r": 0, "h": x[11], "mu": mu, "gamma": gamma,
+            "chi": chi, "throttle": th_u, "elevator": de, "aileron": da, "rudder": dr, "throttle_trim": tr.u[0],
+            "alpha_trim": x[1], "elevator_trim": de, "aileron_trim": da, "rudder_trim": dr,
+            **{n: 1.0 for n in m.plant.param_names}}
+    for k, lp in enumerate(m.loops):
+        v = np.array([vals.get(s.name(), 0.0) for s in variables(lp)])
+        # B of the path loop depends on u (non-affine in alpha): the C evaluated it at u_prev = 0 (cold start)
+        for j, s in enumerate(variables(lp)):
+            if s.name() in lp.u_names:
+                v[j] = 0.0
+        A, B, Q, R = (np.array(M) for M in _frozen(lp)(v))
+        P = scipy.linalg.solve_continuous_are(A, B, Q, R)
+        K_ref = np.linalg.solve(R, B.T @ P)
+        K_ctl, _, _ = control.lqr(A, B, Q, R)
+        K = ctrl.gain(k)
+        assert np.linalg.norm(K - K_ref) <= 1e-8 * np.linalg.norm(K_ref), lp.name
+        assert np.linalg.norm(K - K_ctl) <= 1e-8 * np.linalg.norm(K_ctl), lp.name
+
+
+def _rate_run(damage: str = "") -> dict:
+    def cmds(t, c):
+        c["mode_rates"] = 1.0
+        c["p_cmd"] = _doublet(t, 10.0, 3 * DEG, 2.0)
+        c["q_cmd"] = _doublet(t, 20.0, 2 * DEG, 2.0)
+        c["r_cmd"] = _doublet(t, 30.0, 2 * DEG, 2.0)
+    return fly(36.0, cmds, damage=damage)
+
+
+def _rms(e):
+    return float(np.sqrt(np.mean(e**2)))
+
+
+def test_rate_doublets_are_tracked_with_and_without_damage(setup):
+    """Inner-loop p, q, r doublets (seed Fig. 4.19-4.21) healthy and with elevator 50 %, aileron 20 %, rudder 20 %
+    effectiveness loss at 5 s. Bounds: the seed's claim, damaged RMS within 1.5x healthy; and the damaged q doublet
+    is followed like a first-order lag of at most 0.8 s: a lag tau behind steps of sizes D_i leaves an RMS error of
+    sqrt(sum D_i^2 tau / (2 T)) over a window T (here steps 2, 4, 2 deg/s in 10 s); no fallback, no NaN."""
+    h = _rate_run()
+    d = _rate_run("elevator=0.5@5, aileron=0.8@5, rudder=0.8@5")
+    for ax, col in (("p", "p_radps"), ("q", "q_radps"), ("r", "r_radps")):
+        eh = h[col] - h[f"ctrl_{ax}_cmd_out"]
+        ed = d[col] - d[f"ctrl_{ax}_cmd_out"]
+        assert _rms(ed) <= 1.5 * _rms(eh), ax
+    q_err = d["q_radps"] - d["ctrl_q_cmd_out"]
+    w = (d["t_s"] >= 18) & (d["t_s"] < 28)
+    tau_max = 0.8
+    assert _rms(q_err[w]) <= np.sqrt((2**2 + 4**2 + 2**2) * tau_max / (2 * 10.0)) * DEG
+    for r in (h, d):
+        assert r["fallbacks_total"][0] == 0
+        assert np.all(np.isfinite(r["elevator_rad"]))
+
+
+def test_flight_path_doublet_is_followed(setup):
+    """Seed Fig. 4.25: a +-3 deg gamma doublet of 10 s steps through path -> outer -> inner (+ speed). The path
+    loop (bandwidth ~0.4 rad/s, integral servo) overshoots by ~20 % and settles in ~10 s, so at the end of each
+    10 s hold gamma must be within 30 % of the step from the command; the speed loop keeps Vt within 2 m/s."""
+    def cmds(t, c):
+        c["gamma_cmd"] = _doublet(t, 5.0, 3 * DEG, 10.0)
+    r = fly(40.0, cmds)
+    X = np.column_stack([r[k] for k in list(r)[1:13]])
+    g = np.array([float(flight_path_angles(x)[0]) for x in X])
+    for t0, target, step in ((14.5, 3.0, 3.0), (24.5, -3.0, 6.0), (39.5, 0.0, 3.0)):
+        k = int(np.searchsorted(r["t_s"], t0))
+        assert abs(np.degrees(g[k]) - target) <= 0.3 * step, (t0, np.degrees(g[k]))
+    assert np.abs(r["Vt_mps"] - 150).max() <= 2.0
+    assert r["fallbacks_total"][0] == 0
+
+
+def test_saturation_freezes_the_servo_and_never_emits_nan(setup):
+    """A rudder hard-over (stuck:max) at 2 s: the inner loop saturates its other channels trying to fly the
+    commanded rates; the controller keeps finite outputs and its anti-windup holds the servo integrators
+    (they stop growing while saturated), so after the run no output is NaN and the status stays >= 0."""
+    r = fly(10.0, lambda t, c: None, damage="rudder=stuck:max@2")
+    for k in ("throttle", "elevator_rad", "aileron_rad", "rudder_rad"):
+        assert np.all(np.isfinite(r[k]))
+    assert r["rudder_rad"][-1] == pytest.approx(r["rudder_rad"].max())
+    assert r["status"].min() >= 0
