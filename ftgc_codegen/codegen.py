@@ -41,6 +41,7 @@ class StageSpec:
     u_hi: list[str]
     u_rate: list[str]
     su_offset: int
+    sk_offset: int
     glue_fn: str
     sdc_fn: str
     aug_names: list[str]
@@ -85,14 +86,19 @@ def _casadi_functions(model: Model, ctrl: Controller, alphas: dict[str, dict[str
     inp = ca.vertcat(*ctrl.inputs)
     su_syms = [s for st in ctrl.stages for s in ca.vertsplit(st.u)]
     su = ca.vertcat(*su_syms) if su_syms else ca.SX(0, 1)
+    xc = ca.vertcat(*ctrl.states) if ctrl.states else ca.SX(0, 1)
+    sk_syms = [ca.vec(st.K) for st in ctrl.stages]
+    sk = ca.vertcat(*sk_syms) if sk_syms else ca.SX(0, 1)
+    common = [inp, su, xc, sk]
+    common_names = ["in", "stage_u", "xc", "stage_K"]
     funcs: list[ca.Function] = []
     specs: list[StageSpec] = []
-    off = 0
+    off = koff = 0
     for st in ctrl.stages:
         lp = st.loop
         prefix = f"{model.name}_{lp.name}"
-        glue = ca.Function(f"{prefix}_glue", [inp, su], [st.x, st.ref, st.theta, st.setpoint],
-                           ["in", "stage_u"], ["x", "ref", "theta", "setpoint"])
+        glue = ca.Function(f"{prefix}_glue", common, [st.x, st.ref, st.theta, st.setpoint],
+                           common_names, ["x", "ref", "theta", "setpoint"])
         sdc = factorise(lp, alpha=alphas.get(lp.name, {}).get(lp.default))
         Aa, Ba = augment(lp, sdc)
         Qa, R = weights(lp)
@@ -104,12 +110,15 @@ def _casadi_functions(model: Model, ctrl: Controller, alphas: dict[str, dict[str
             loop=lp.name, prefix=prefix, n=lp.n, m=lp.m, ni=lp.n_i, nt=len(lp.theta), na=lp.na, bias=lp.bias,
             z0=lp.z0, track_idx=lp.track_idx, u_lo=[_c_double(v) for v in lp.u_lo],
             u_hi=[_c_double(v) for v in lp.u_hi], u_rate=[_c_double(v) for v in lp.u_rate], su_offset=off,
+            sk_offset=koff,
             glue_fn=glue.name(), sdc_fn=sdc_fn.name(),
             aug_names=lp.augmented_names, u_names=lp.u_names,
             freeze_on=[[s2.loop.name for s2 in ctrl.stages].index(n) for n in st.freeze_on]))
         off += lp.m
-    out_fn = ca.Function(f"{model.name}_output", [inp, su], [ctrl.outputs], ["in", "stage_u"], ["out"])
-    funcs.append(out_fn)
+        koff += lp.m * lp.na
+    out_fn = ca.Function(f"{model.name}_output", common, [ctrl.outputs], common_names, ["out"])
+    rate_fn = ca.Function(f"{model.name}_xc_rate", common, [ctrl.state_rates], common_names, ["xc_dot"])
+    funcs += [out_fn, rate_fn]
     return funcs, specs, out_fn, off
 
 
@@ -206,6 +215,8 @@ def generate(model: Model, folder: Path) -> list[Path]:
             stages=specs, dt=repr(float(ctrl.dt)), n_in=len(ctrl.inputs), n_out=len(ctrl.output_names),
             n_tel=len(telemetry), n_stage_u=n_su, input_names=ctrl.input_names, output_names=list(ctrl.output_names),
             telemetry_names=telemetry, casadi=_work(funcs), output_fn=out_fn.name(),
+            xc_rate_fn=f"{model.name}_xc_rate", n_xc=len(ctrl.states), xc_init=[repr(float(v)) for v in ctrl.state_init],
+            xc_names=[s.name() for s in ctrl.states], n_stage_k=sum(s.m * s.na for s in specs),
             loop_layout=[{"loop": s.loop, "augmented_state": s.aug_names, "inputs": s.u_names} for s in specs],
         )
         for s in specs:
@@ -221,6 +232,7 @@ def generate(model: Model, folder: Path) -> list[Path]:
             "loops": [{"loop": s.loop, "prefix": s.prefix, "n_aug": s.na, "m": s.m, "augmented_state": s.aug_names,
                        "inputs": s.u_names} for s in specs],
             "blend_alpha": {k: v for k, v in alphas.items() if v},
+            "controller_states": [s.name() for s in ctrl.states],
         })
         layout["controller"] = True
     if plant_funcs:

@@ -154,3 +154,12 @@ def weights(loop: Loop) -> tuple[ca.SX, ca.SX]:
     nq = loop.n_i + loop.n
     Qa[:nq, :nq] = loop.Q
     return Qa, loop.R
+
+
+def sdc_at(loop: Loop, x: ca.SX, u: ca.SX, theta: ca.SX, name: str | None = None) -> tuple[ca.SX, ca.SX]:
+    """The augmented (Aa, Ba) of a loop's factorisation with its symbols replaced by expressions, e.g. a
+    controller's reference-model states (for an MRAC reference model A_ref = Aa - Ba K, seed eq. 5.10)."""
+    Aa, Ba = augment(loop, factorise(loop, name))
+    old = ca.vertcat(loop.xs, loop.us, loop.thetas)
+    new = ca.vertcat(ca.vec(ca.SX(x)), ca.vec(ca.SX(u)), ca.vec(ca.SX(theta)))
+    return ca.substitute(Aa, old, new), ca.substitute(Ba, old, new)

@@ -36,6 +36,12 @@ class Stage:
                 raise ModelDefinitionError(
                     f"stage of loop '{loop.name}': {what} must have {k} entries, got {e.numel()}")
         self.u = ca.vertcat(*[ca.SX.sym(f"{loop.name}.{n}") for n in loop.u_names])
+        # The loop's last valid gain K (m x n_aug), usable by later stages, outputs and controller-state rates
+        # (e.g. an MRAC reference model A_ref = A - B K, seed eq. 5.10).
+        self.K = ca.SX(loop.m, loop.na)
+        for i in range(loop.m):
+            for j in range(loop.na):
+                self.K[i, j] = ca.SX.sym(f"{loop.name}.K_{i}_{j}")
 
 
 @dataclass
@@ -47,6 +53,11 @@ class Controller:
     outputs: ca.SX
     output_names: Sequence[str]
     dt: float = 0.01
+    # Controller states x_c (e.g. MRAC reference-model states and adaptive gains, seed eq. 5.13, 5.16): integrated
+    # by forward Euler once per step after the outputs, x_c <- x_c + dt * rates(inputs, stage outputs, x_c, gains).
+    states: Sequence[ca.SX] = ()
+    state_rates: ca.SX | None = None
+    state_init: Sequence[float] | None = None
 
     def __post_init__(self) -> None:
         names = [s.name() for s in self.inputs]
@@ -58,7 +69,17 @@ class Controller:
                 f"controller has {self.outputs.numel()} outputs but {len(self.output_names)} output names")
         if not self.dt > 0:
             raise ModelDefinitionError(f"controller dt must be > 0, got {self.dt}")
-        allowed = set(names)
+        xc_names = [s.name() for s in self.states]
+        if len(set(xc_names)) != len(xc_names) or set(xc_names) & set(names):
+            raise ModelDefinitionError(f"controller states need unique names distinct from the inputs: {xc_names}")
+        n_xc = len(self.states)
+        self.state_rates = ca.vec(ca.SX(self.state_rates)) if self.state_rates is not None else ca.SX.zeros(n_xc, 1)
+        if self.state_rates.numel() != n_xc:
+            raise ModelDefinitionError(f"controller has {n_xc} states but {self.state_rates.numel()} state rates")
+        self.state_init = list(self.state_init) if self.state_init is not None else [0.0] * n_xc
+        if len(self.state_init) != n_xc:
+            raise ModelDefinitionError(f"controller has {n_xc} states but {len(self.state_init)} initial values")
+        allowed = set(names) | set(xc_names)
         for k, st in enumerate(self.stages):
             used = {s.name() for s in ca.symvar(ca.vertcat(st.x, st.ref, st.theta, st.setpoint))}
             bad = used - allowed
@@ -66,16 +87,16 @@ class Controller:
                 raise ModelDefinitionError(
                     f"stage {k} (loop '{st.loop.name}') uses {sorted(bad)}, which are neither controller inputs "
                     "nor outputs of an earlier stage")
-            allowed |= {s.name() for s in ca.symvar(st.u)}
+            allowed |= {s.name() for s in ca.symvar(st.u)} | {s.name() for s in ca.symvar(st.K)}
         names_l = [st.loop.name for st in self.stages]
         for st in self.stages:
             bad = [n for n in st.freeze_on if n not in names_l or n == st.loop.name]
             if bad:
                 raise ModelDefinitionError(f"stage '{st.loop.name}': freeze_on names {bad} are not other stages "
                                            f"({names_l})")
-        bad = {s.name() for s in ca.symvar(self.outputs)} - allowed
+        bad = {s.name() for s in ca.symvar(ca.vertcat(self.outputs, self.state_rates))} - allowed
         if bad:
-            raise ModelDefinitionError(f"controller outputs use unknown symbols {sorted(bad)}")
+            raise ModelDefinitionError(f"controller outputs or state rates use unknown symbols {sorted(bad)}")
 
     @property
     def input_names(self) -> list[str]:

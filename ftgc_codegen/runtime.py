@@ -55,6 +55,12 @@ class GeneratedController:
         self._gain = getattr(self._lib, f"{model}_gain")
         self._gain.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_void_p]
         self._gain.restype = ctypes.c_int
+        self.state_names: list[str] = lay.get("controller_states", [])
+        self._xc = np.zeros(max(1, len(self.state_names)))
+        self._get_states = getattr(self._lib, f"{model}_states")
+        self._get_states.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+        self._set_states = getattr(self._lib, f"{model}_set_states")
+        self._set_states.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
         # Pointers taken once: the per-step call passes these pre-built c_void_p objects.
         self._args = (ctypes.c_void_p(self._ws.ctypes.data), ctypes.c_void_p(self._in.ctypes.data),
                       ctypes.c_void_p(self._out.ctypes.data))
@@ -87,6 +93,17 @@ class GeneratedController:
     @property
     def telemetry(self) -> dict[str, float]:
         return dict(zip(self.telemetry_names, self._out[self.n_out:].tolist()))
+
+    @property
+    def states(self) -> np.ndarray:
+        """The controller states x_c (e.g. reference model and adaptive gains), a copy."""
+        self._get_states(self._args[0], ctypes.c_void_p(self._xc.ctypes.data))
+        return self._xc[: len(self.state_names)].copy()
+
+    @states.setter
+    def states(self, values) -> None:
+        self._xc[: len(self.state_names)] = values
+        self._set_states(self._args[0], ctypes.c_void_p(self._xc.ctypes.data))
 
     def gain(self, loop: int | str = 0) -> np.ndarray:
         """The last valid gain K (m x n_aug) of a loop."""

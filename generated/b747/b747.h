@@ -27,7 +27,7 @@ extern "C" {
 #define B747_N_OUT 14
 #define B747_N_TEL 24
 #define B747_N_STAGES 4
-#define B747_SOURCE_HASH "d4c2cf6e96bec548d8aa3b9d925080fa5c6440ceef61e2810781af7fb0b0e110"
+#define B747_SOURCE_HASH "c8b1076a4c3808c57d8e35a374463b9546608bacb47e01dd83d1c49822cf5c6d"
 
 /* loop "speed": augmented state [Vt], inputs [throttle] */
 typedef struct {
@@ -79,10 +79,12 @@ typedef struct {
     b747_outer_mem s2;
     b747_inner_mem s3;
     double stage_u[9];   /* outputs of all loops, in stage order (inputs to later stages) */
+    double stage_K[53];   /* last valid gains of all loops (each m x n_aug, column-major) */
+    double xc[1], xc_dot[1];   /* controller states */
     double dt;
     long steps;
     /* CasADi work arrays (sizes from the generated functions) */
-    const casadi_real *arg[3];
+    const casadi_real *arg[4];
     casadi_real *res[5];
     casadi_int iw[1];
     casadi_real w[154];
@@ -96,6 +98,9 @@ long b747_ws_size(void);
 const char *b747_source_hash(void);
 int b747_n_in(void);
 int b747_n_out(void);
+/* Controller states (n = 0): read into / write from xc (e.g. adaptive gains); returns n. */
+int b747_states(const b747_ws *ws, double *xc);
+int b747_set_states(b747_ws *ws, const double *xc);
 
 #ifdef __cplusplus
 }

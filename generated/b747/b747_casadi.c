@@ -33,6 +33,7 @@ extern "C" {
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f10 CASADI_PREFIX(f10)
+#define casadi_f11 CASADI_PREFIX(f11)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -56,6 +57,7 @@ extern "C" {
 #define casadi_s16 CASADI_PREFIX(s16)
 #define casadi_s17 CASADI_PREFIX(s17)
 #define casadi_s18 CASADI_PREFIX(s18)
+#define casadi_s19 CASADI_PREFIX(s19)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
@@ -145,28 +147,29 @@ CASADI_SYMBOL_EXPORT int b747_casadi_casadi_real_size(void) { return (int) sizeo
 
 static const casadi_int casadi_s0[3] = {49, 1, 1};
 static const casadi_int casadi_s1[3] = {9, 1, 1};
-static const casadi_int casadi_s2[3] = {1, 1, 1};
-static const casadi_int casadi_s3[3] = {0, 1, 1};
-static const casadi_int casadi_s4[3] = {21, 1, 1};
-static const casadi_int casadi_s5[3] = {2, 1, 1};
-static const casadi_int casadi_s6[3] = {20, 1, 1};
-static const casadi_int casadi_s7[3] = {5, 5, 1};
-static const casadi_int casadi_s8[3] = {5, 2, 1};
-static const casadi_int casadi_s9[3] = {2, 2, 1};
-static const casadi_int casadi_s10[3] = {3, 1, 1};
-static const casadi_int casadi_s11[3] = {16, 1, 1};
-static const casadi_int casadi_s12[3] = {7, 7, 1};
-static const casadi_int casadi_s13[3] = {7, 3, 1};
-static const casadi_int casadi_s14[3] = {3, 3, 1};
-static const casadi_int casadi_s15[3] = {19, 1, 1};
-static const casadi_int casadi_s16[3] = {14, 1, 1};
-static const casadi_int casadi_s17[3] = {12, 1, 1};
-static const casadi_int casadi_s18[3] = {4, 1, 1};
+static const casadi_int casadi_s2[3] = {0, 1, 1};
+static const casadi_int casadi_s3[3] = {53, 1, 1};
+static const casadi_int casadi_s4[3] = {1, 1, 1};
+static const casadi_int casadi_s5[3] = {21, 1, 1};
+static const casadi_int casadi_s6[3] = {2, 1, 1};
+static const casadi_int casadi_s7[3] = {20, 1, 1};
+static const casadi_int casadi_s8[3] = {5, 5, 1};
+static const casadi_int casadi_s9[3] = {5, 2, 1};
+static const casadi_int casadi_s10[3] = {2, 2, 1};
+static const casadi_int casadi_s11[3] = {3, 1, 1};
+static const casadi_int casadi_s12[3] = {16, 1, 1};
+static const casadi_int casadi_s13[3] = {7, 7, 1};
+static const casadi_int casadi_s14[3] = {7, 3, 1};
+static const casadi_int casadi_s15[3] = {3, 3, 1};
+static const casadi_int casadi_s16[3] = {19, 1, 1};
+static const casadi_int casadi_s17[3] = {14, 1, 1};
+static const casadi_int casadi_s18[3] = {12, 1, 1};
+static const casadi_int casadi_s19[3] = {4, 1, 1};
 
 static const casadi_real casadi_zeros[12] = 
   {0.};
 
-/* b747_speed_glue:(in[49],stage_u[9])->(x,ref[0],theta[21],setpoint) */
+/* b747_speed_glue:(in[49],stage_u[9],xc[0],stage_K[53])->(x,ref[0],theta[21],setpoint) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -481,7 +484,7 @@ CASADI_SYMBOL_EXPORT void b747_speed_glue_incref(void) {
 CASADI_SYMBOL_EXPORT void b747_speed_glue_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int b747_speed_glue_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int b747_speed_glue_n_in(void) { return 4;}
 
 CASADI_SYMBOL_EXPORT casadi_int b747_speed_glue_n_out(void) { return 4;}
 
@@ -497,6 +500,8 @@ CASADI_SYMBOL_EXPORT const char* b747_speed_glue_name_in(casadi_int i) {
   switch (i) {
     case 0: return "in";
     case 1: return "stage_u";
+    case 2: return "xc";
+    case 3: return "stage_K";
     default: return 0;
   }
 }
@@ -517,6 +522,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* b747_speed_glue_sparsity_in(casadi_int i)
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
     default: return 0;
   }
 }
@@ -524,10 +531,10 @@ CASADI_SYMBOL_EXPORT const casadi_int* b747_speed_glue_sparsity_in(casadi_int i)
 CASADI_SYMBOL_EXPORT const casadi_int* b747_speed_glue_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s2;
-    case 1: return casadi_s3;
-    case 2: return casadi_s4;
-    case 3: return casadi_s2;
+    case 0: return casadi_s4;
+    case 1: return casadi_s2;
+    case 2: return casadi_s5;
+    case 3: return casadi_s4;
     default: return 0;
   }
 }
@@ -537,7 +544,7 @@ CASADI_SYMBOL_EXPORT int b747_speed_glue_work(casadi_int *sz_arg, casadi_int* sz
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2;
+  if (sz_arg) *sz_arg = 4;
   if (sz_res) *sz_res = 4;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -549,7 +556,7 @@ CASADI_SYMBOL_EXPORT int b747_speed_glue_work_bytes(casadi_int *sz_arg, casadi_i
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 4*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
@@ -2100,9 +2107,9 @@ CASADI_SYMBOL_EXPORT const char* b747_speed_sdc_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* b747_speed_sdc_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s2;
-    case 1: return casadi_s2;
-    case 2: return casadi_s4;
+    case 0: return casadi_s4;
+    case 1: return casadi_s4;
+    case 2: return casadi_s5;
     default: return 0;
   }
 }
@@ -2110,11 +2117,11 @@ CASADI_SYMBOL_EXPORT const casadi_int* b747_speed_sdc_sparsity_in(casadi_int i) 
 CASADI_SYMBOL_EXPORT const casadi_int* b747_speed_sdc_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s2;
-    case 1: return casadi_s2;
-    case 2: return casadi_s2;
-    case 3: return casadi_s2;
-    case 4: return casadi_s2;
+    case 0: return casadi_s4;
+    case 1: return casadi_s4;
+    case 2: return casadi_s4;
+    case 3: return casadi_s4;
+    case 4: return casadi_s4;
     default: return 0;
   }
 }
@@ -2143,7 +2150,7 @@ CASADI_SYMBOL_EXPORT int b747_speed_sdc_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
-/* b747_path_glue:(in[49],stage_u[9])->(x[2],ref[2],theta[20],setpoint[2]) */
+/* b747_path_glue:(in[49],stage_u[9],xc[0],stage_K[53])->(x[2],ref[2],theta[20],setpoint[2]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -2476,7 +2483,7 @@ CASADI_SYMBOL_EXPORT void b747_path_glue_incref(void) {
 CASADI_SYMBOL_EXPORT void b747_path_glue_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int b747_path_glue_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int b747_path_glue_n_in(void) { return 4;}
 
 CASADI_SYMBOL_EXPORT casadi_int b747_path_glue_n_out(void) { return 4;}
 
@@ -2492,6 +2499,8 @@ CASADI_SYMBOL_EXPORT const char* b747_path_glue_name_in(casadi_int i) {
   switch (i) {
     case 0: return "in";
     case 1: return "stage_u";
+    case 2: return "xc";
+    case 3: return "stage_K";
     default: return 0;
   }
 }
@@ -2512,6 +2521,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* b747_path_glue_sparsity_in(casadi_int i) 
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
     default: return 0;
   }
 }
@@ -2519,10 +2530,10 @@ CASADI_SYMBOL_EXPORT const casadi_int* b747_path_glue_sparsity_in(casadi_int i) 
 CASADI_SYMBOL_EXPORT const casadi_int* b747_path_glue_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s5;
-    case 1: return casadi_s5;
-    case 2: return casadi_s6;
-    case 3: return casadi_s5;
+    case 0: return casadi_s6;
+    case 1: return casadi_s6;
+    case 2: return casadi_s7;
+    case 3: return casadi_s6;
     default: return 0;
   }
 }
@@ -2532,7 +2543,7 @@ CASADI_SYMBOL_EXPORT int b747_path_glue_work(casadi_int *sz_arg, casadi_int* sz_
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2;
+  if (sz_arg) *sz_arg = 4;
   if (sz_res) *sz_res = 4;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -2544,7 +2555,7 @@ CASADI_SYMBOL_EXPORT int b747_path_glue_work_bytes(casadi_int *sz_arg, casadi_in
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 4*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
@@ -8022,9 +8033,9 @@ CASADI_SYMBOL_EXPORT const char* b747_path_sdc_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* b747_path_sdc_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s5;
-    case 1: return casadi_s5;
-    case 2: return casadi_s6;
+    case 0: return casadi_s6;
+    case 1: return casadi_s6;
+    case 2: return casadi_s7;
     default: return 0;
   }
 }
@@ -8032,11 +8043,11 @@ CASADI_SYMBOL_EXPORT const casadi_int* b747_path_sdc_sparsity_in(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* b747_path_sdc_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s7;
-    case 1: return casadi_s8;
-    case 2: return casadi_s7;
-    case 3: return casadi_s9;
-    case 4: return casadi_s5;
+    case 0: return casadi_s8;
+    case 1: return casadi_s9;
+    case 2: return casadi_s8;
+    case 3: return casadi_s10;
+    case 4: return casadi_s6;
     default: return 0;
   }
 }
@@ -8065,7 +8076,7 @@ CASADI_SYMBOL_EXPORT int b747_path_sdc_work_bytes(casadi_int *sz_arg, casadi_int
   return 0;
 }
 
-/* b747_outer_glue:(in[49],stage_u[9])->(x[3],ref[3],theta[16],setpoint[3]) */
+/* b747_outer_glue:(in[49],stage_u[9],xc[0],stage_K[53])->(x[3],ref[3],theta[16],setpoint[3]) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -8196,7 +8207,7 @@ CASADI_SYMBOL_EXPORT void b747_outer_glue_incref(void) {
 CASADI_SYMBOL_EXPORT void b747_outer_glue_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int b747_outer_glue_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int b747_outer_glue_n_in(void) { return 4;}
 
 CASADI_SYMBOL_EXPORT casadi_int b747_outer_glue_n_out(void) { return 4;}
 
@@ -8212,6 +8223,8 @@ CASADI_SYMBOL_EXPORT const char* b747_outer_glue_name_in(casadi_int i) {
   switch (i) {
     case 0: return "in";
     case 1: return "stage_u";
+    case 2: return "xc";
+    case 3: return "stage_K";
     default: return 0;
   }
 }
@@ -8232,6 +8245,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* b747_outer_glue_sparsity_in(casadi_int i)
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
     default: return 0;
   }
 }
@@ -8239,10 +8254,10 @@ CASADI_SYMBOL_EXPORT const casadi_int* b747_outer_glue_sparsity_in(casadi_int i)
 CASADI_SYMBOL_EXPORT const casadi_int* b747_outer_glue_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s11;
-    case 3: return casadi_s10;
+    case 0: return casadi_s11;
+    case 1: return casadi_s11;
+    case 2: return casadi_s12;
+    case 3: return casadi_s11;
     default: return 0;
   }
 }
@@ -8252,7 +8267,7 @@ CASADI_SYMBOL_EXPORT int b747_outer_glue_work(casadi_int *sz_arg, casadi_int* sz
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2;
+  if (sz_arg) *sz_arg = 4;
   if (sz_res) *sz_res = 4;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -8264,7 +8279,7 @@ CASADI_SYMBOL_EXPORT int b747_outer_glue_work_bytes(casadi_int *sz_arg, casadi_i
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 4*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
@@ -11122,9 +11137,9 @@ CASADI_SYMBOL_EXPORT const char* b747_outer_sdc_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* b747_outer_sdc_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s11;
+    case 0: return casadi_s11;
+    case 1: return casadi_s11;
+    case 2: return casadi_s12;
     default: return 0;
   }
 }
@@ -11132,11 +11147,11 @@ CASADI_SYMBOL_EXPORT const casadi_int* b747_outer_sdc_sparsity_in(casadi_int i) 
 CASADI_SYMBOL_EXPORT const casadi_int* b747_outer_sdc_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s12;
-    case 1: return casadi_s13;
-    case 2: return casadi_s12;
-    case 3: return casadi_s14;
-    case 4: return casadi_s10;
+    case 0: return casadi_s13;
+    case 1: return casadi_s14;
+    case 2: return casadi_s13;
+    case 3: return casadi_s15;
+    case 4: return casadi_s11;
     default: return 0;
   }
 }
@@ -11165,7 +11180,7 @@ CASADI_SYMBOL_EXPORT int b747_outer_sdc_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
-/* b747_inner_glue:(in[49],stage_u[9])->(x[3],ref[3],theta[19],setpoint[3]) */
+/* b747_inner_glue:(in[49],stage_u[9],xc[0],stage_K[53])->(x[3],ref[3],theta[19],setpoint[3]) */
 static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -11320,7 +11335,7 @@ CASADI_SYMBOL_EXPORT void b747_inner_glue_incref(void) {
 CASADI_SYMBOL_EXPORT void b747_inner_glue_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int b747_inner_glue_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int b747_inner_glue_n_in(void) { return 4;}
 
 CASADI_SYMBOL_EXPORT casadi_int b747_inner_glue_n_out(void) { return 4;}
 
@@ -11336,6 +11351,8 @@ CASADI_SYMBOL_EXPORT const char* b747_inner_glue_name_in(casadi_int i) {
   switch (i) {
     case 0: return "in";
     case 1: return "stage_u";
+    case 2: return "xc";
+    case 3: return "stage_K";
     default: return 0;
   }
 }
@@ -11356,6 +11373,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* b747_inner_glue_sparsity_in(casadi_int i)
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
     default: return 0;
   }
 }
@@ -11363,10 +11382,10 @@ CASADI_SYMBOL_EXPORT const casadi_int* b747_inner_glue_sparsity_in(casadi_int i)
 CASADI_SYMBOL_EXPORT const casadi_int* b747_inner_glue_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s15;
-    case 3: return casadi_s10;
+    case 0: return casadi_s11;
+    case 1: return casadi_s11;
+    case 2: return casadi_s16;
+    case 3: return casadi_s11;
     default: return 0;
   }
 }
@@ -11376,7 +11395,7 @@ CASADI_SYMBOL_EXPORT int b747_inner_glue_work(casadi_int *sz_arg, casadi_int* sz
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2;
+  if (sz_arg) *sz_arg = 4;
   if (sz_res) *sz_res = 4;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -11388,7 +11407,7 @@ CASADI_SYMBOL_EXPORT int b747_inner_glue_work_bytes(casadi_int *sz_arg, casadi_i
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 4*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
@@ -14293,9 +14312,9 @@ CASADI_SYMBOL_EXPORT const char* b747_inner_sdc_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* b747_inner_sdc_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s10;
-    case 1: return casadi_s10;
-    case 2: return casadi_s15;
+    case 0: return casadi_s11;
+    case 1: return casadi_s11;
+    case 2: return casadi_s16;
     default: return 0;
   }
 }
@@ -14303,11 +14322,11 @@ CASADI_SYMBOL_EXPORT const casadi_int* b747_inner_sdc_sparsity_in(casadi_int i) 
 CASADI_SYMBOL_EXPORT const casadi_int* b747_inner_sdc_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s12;
-    case 1: return casadi_s13;
-    case 2: return casadi_s12;
-    case 3: return casadi_s14;
-    case 4: return casadi_s10;
+    case 0: return casadi_s13;
+    case 1: return casadi_s14;
+    case 2: return casadi_s13;
+    case 3: return casadi_s15;
+    case 4: return casadi_s11;
     default: return 0;
   }
 }
@@ -14336,7 +14355,7 @@ CASADI_SYMBOL_EXPORT int b747_inner_sdc_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
-/* b747_output:(in[49],stage_u[9])->(out[14]) */
+/* b747_output:(in[49],stage_u[9],xc[0],stage_K[53])->(out[14]) */
 static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -14747,7 +14766,7 @@ CASADI_SYMBOL_EXPORT void b747_output_incref(void) {
 CASADI_SYMBOL_EXPORT void b747_output_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int b747_output_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int b747_output_n_in(void) { return 4;}
 
 CASADI_SYMBOL_EXPORT casadi_int b747_output_n_out(void) { return 1;}
 
@@ -14763,6 +14782,8 @@ CASADI_SYMBOL_EXPORT const char* b747_output_name_in(casadi_int i) {
   switch (i) {
     case 0: return "in";
     case 1: return "stage_u";
+    case 2: return "xc";
+    case 3: return "stage_K";
     default: return 0;
   }
 }
@@ -14780,6 +14801,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* b747_output_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
     default: return 0;
   }
 }
@@ -14787,7 +14810,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* b747_output_sparsity_in(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* b747_output_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s16;
+    case 0: return casadi_s17;
     default: return 0;
   }
 }
@@ -14797,7 +14820,7 @@ CASADI_SYMBOL_EXPORT int b747_output_work(casadi_int *sz_arg, casadi_int* sz_res
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2;
+  if (sz_arg) *sz_arg = 4;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -14809,7 +14832,113 @@ CASADI_SYMBOL_EXPORT int b747_output_work_bytes(casadi_int *sz_arg, casadi_int* 
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* b747_xc_rate:(in[49],stage_u[9],xc[0],stage_K[53])->(xc_dot[0]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int b747_xc_rate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f9(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int b747_xc_rate_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void b747_xc_rate_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void b747_xc_rate_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void b747_xc_rate_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int b747_xc_rate_n_in(void) { return 4;}
+
+CASADI_SYMBOL_EXPORT casadi_int b747_xc_rate_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real b747_xc_rate_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* b747_xc_rate_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "in";
+    case 1: return "stage_u";
+    case 2: return "xc";
+    case 3: return "stage_K";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* b747_xc_rate_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "xc_dot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* b747_xc_rate_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* b747_xc_rate_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int b747_xc_rate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 4;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int b747_xc_rate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
@@ -14817,7 +14946,7 @@ CASADI_SYMBOL_EXPORT int b747_output_work_bytes(casadi_int *sz_arg, casadi_int* 
 }
 
 /* b747_plant_xdot:(x[12],u[4],p[9])->(xdot[12]) */
-static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -18341,7 +18470,7 @@ CASADI_SYMBOL_EXPORT int b747_plant_xdot(const casadi_real** arg, casadi_real** 
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f9(arg, res, iw, w, mem);
+  return casadi_f10(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int b747_plant_xdot_checkout(void) {
@@ -18390,8 +18519,8 @@ CASADI_SYMBOL_EXPORT const char* b747_plant_xdot_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* b747_plant_xdot_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s17;
-    case 1: return casadi_s18;
+    case 0: return casadi_s18;
+    case 1: return casadi_s19;
     case 2: return casadi_s1;
     default: return 0;
   }
@@ -18400,7 +18529,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* b747_plant_xdot_sparsity_in(casadi_int i)
 CASADI_SYMBOL_EXPORT const casadi_int* b747_plant_xdot_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s17;
+    case 0: return casadi_s18;
     default: return 0;
   }
 }
@@ -18430,7 +18559,7 @@ CASADI_SYMBOL_EXPORT int b747_plant_xdot_work_bytes(casadi_int *sz_arg, casadi_i
 }
 
 /* b747_plant_rk4:(x[12],u[4],p[9],dt)->(x_next[12]) */
-static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -18449,7 +18578,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   arg1[1]=w3;
   arg1[2]=wr4;
   res1[0]=w5;
-  if (casadi_f9(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
   w6 = 5.0000000000000000e-01;
   w6 *= w1;
   for (i=0, rr=w7, cs=w5; i<12; ++i) (*rr++)  = (w6*(*cs++));
@@ -18458,7 +18587,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   arg1[1]=w3;
   arg1[2]=wr4;
   res1[0]=w8;
-  if (casadi_f9(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
   for (i=0, rr=w7, cs=w8; i<12; ++i) *rr++ = (2.* *cs++ );
   for (i=0, rr=w5, cs=w7; i<12; ++i) (*rr++) += (*cs++);
   w6 = 5.0000000000000000e-01;
@@ -18469,7 +18598,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   arg1[1]=w3;
   arg1[2]=wr4;
   res1[0]=w7;
-  if (casadi_f9(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
   for (i=0, rr=w8, cs=w7; i<12; ++i) *rr++ = (2.* *cs++ );
   for (i=0, rr=w5, cs=w8; i<12; ++i) (*rr++) += (*cs++);
   for (i=0, rr=w7, cs=w7; i<12; ++i) (*rr++)  = (w1*(*cs++));
@@ -18478,7 +18607,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   arg1[1]=w3;
   arg1[2]=wr4;
   res1[0]=w8;
-  if (casadi_f9(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
   for (i=0, rr=w5, cs=w8; i<12; ++i) (*rr++) += (*cs++);
   for (i=0, rr=w5, cs=w5; i<12; ++i) (*rr++)  = (w2*(*cs++));
   for (i=0, rr=w0, cr=wr0, cs=w5; i<12; ++i) (*rr++)  = ((*cr++)+(*cs++));
@@ -18492,7 +18621,7 @@ CASADI_SYMBOL_EXPORT int b747_plant_rk4(const casadi_real** arg, casadi_real** r
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f10(arg, res, iw, w, mem);
+  return casadi_f11(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int b747_plant_rk4_checkout(void) {
@@ -18542,10 +18671,10 @@ CASADI_SYMBOL_EXPORT const char* b747_plant_rk4_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* b747_plant_rk4_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s17;
-    case 1: return casadi_s18;
+    case 0: return casadi_s18;
+    case 1: return casadi_s19;
     case 2: return casadi_s1;
-    case 3: return casadi_s2;
+    case 3: return casadi_s4;
     default: return 0;
   }
 }
@@ -18553,7 +18682,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* b747_plant_rk4_sparsity_in(casadi_int i) 
 CASADI_SYMBOL_EXPORT const casadi_int* b747_plant_rk4_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s17;
+    case 0: return casadi_s18;
     default: return 0;
   }
 }

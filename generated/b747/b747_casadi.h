@@ -31,7 +31,7 @@ const casadi_int* b747_speed_glue_sparsity_in(casadi_int i);
 const casadi_int* b747_speed_glue_sparsity_out(casadi_int i);
 int b747_speed_glue_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int b747_speed_glue_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define b747_speed_glue_SZ_ARG 2
+#define b747_speed_glue_SZ_ARG 4
 #define b747_speed_glue_SZ_RES 4
 #define b747_speed_glue_SZ_IW 0
 #define b747_speed_glue_SZ_W 0
@@ -67,7 +67,7 @@ const casadi_int* b747_path_glue_sparsity_in(casadi_int i);
 const casadi_int* b747_path_glue_sparsity_out(casadi_int i);
 int b747_path_glue_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int b747_path_glue_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define b747_path_glue_SZ_ARG 2
+#define b747_path_glue_SZ_ARG 4
 #define b747_path_glue_SZ_RES 4
 #define b747_path_glue_SZ_IW 0
 #define b747_path_glue_SZ_W 0
@@ -103,7 +103,7 @@ const casadi_int* b747_outer_glue_sparsity_in(casadi_int i);
 const casadi_int* b747_outer_glue_sparsity_out(casadi_int i);
 int b747_outer_glue_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int b747_outer_glue_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define b747_outer_glue_SZ_ARG 2
+#define b747_outer_glue_SZ_ARG 4
 #define b747_outer_glue_SZ_RES 4
 #define b747_outer_glue_SZ_IW 0
 #define b747_outer_glue_SZ_W 0
@@ -139,7 +139,7 @@ const casadi_int* b747_inner_glue_sparsity_in(casadi_int i);
 const casadi_int* b747_inner_glue_sparsity_out(casadi_int i);
 int b747_inner_glue_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int b747_inner_glue_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define b747_inner_glue_SZ_ARG 2
+#define b747_inner_glue_SZ_ARG 4
 #define b747_inner_glue_SZ_RES 4
 #define b747_inner_glue_SZ_IW 0
 #define b747_inner_glue_SZ_W 0
@@ -175,10 +175,28 @@ const casadi_int* b747_output_sparsity_in(casadi_int i);
 const casadi_int* b747_output_sparsity_out(casadi_int i);
 int b747_output_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int b747_output_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define b747_output_SZ_ARG 2
+#define b747_output_SZ_ARG 4
 #define b747_output_SZ_RES 1
 #define b747_output_SZ_IW 0
 #define b747_output_SZ_W 0
+int b747_xc_rate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int b747_xc_rate_checkout(void);
+void b747_xc_rate_release(int mem);
+void b747_xc_rate_incref(void);
+void b747_xc_rate_decref(void);
+casadi_int b747_xc_rate_n_in(void);
+casadi_int b747_xc_rate_n_out(void);
+casadi_real b747_xc_rate_default_in(casadi_int i);
+const char* b747_xc_rate_name_in(casadi_int i);
+const char* b747_xc_rate_name_out(casadi_int i);
+const casadi_int* b747_xc_rate_sparsity_in(casadi_int i);
+const casadi_int* b747_xc_rate_sparsity_out(casadi_int i);
+int b747_xc_rate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int b747_xc_rate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define b747_xc_rate_SZ_ARG 4
+#define b747_xc_rate_SZ_RES 1
+#define b747_xc_rate_SZ_IW 0
+#define b747_xc_rate_SZ_W 0
 int b747_plant_xdot(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int b747_plant_xdot_checkout(void);
 void b747_plant_xdot_release(int mem);

@@ -31,6 +31,8 @@ static int b747_speed_step(b747_ws *ws, const double *in, double *tel)
     /* glue: controller inputs and earlier loops' outputs -> x, ref, theta, setpoint */
     ws->arg[0] = in;
     ws->arg[1] = ws->stage_u;
+    ws->arg[2] = ws->xc;
+    ws->arg[3] = ws->stage_K;
     ws->res[0] = s->x;
     ws->res[1] = s->ref;
     ws->res[2] = s->theta;
@@ -103,6 +105,7 @@ done:
         s->u_prev[j] = s->u[j];
         ws->stage_u[0 + j] = s->u[j];
     }
+    memcpy(ws->stage_K + 0, s->care.K, sizeof(double) * 1);
     s->status = st;
     s->saturated = sat;
     tel[0] = (double)st;
@@ -127,6 +130,8 @@ static int b747_path_step(b747_ws *ws, const double *in, double *tel)
     /* glue: controller inputs and earlier loops' outputs -> x, ref, theta, setpoint */
     ws->arg[0] = in;
     ws->arg[1] = ws->stage_u;
+    ws->arg[2] = ws->xc;
+    ws->arg[3] = ws->stage_K;
     ws->res[0] = s->x;
     ws->res[1] = s->ref;
     ws->res[2] = s->theta;
@@ -211,6 +216,7 @@ done:
         s->u_prev[j] = s->u[j];
         ws->stage_u[1 + j] = s->u[j];
     }
+    memcpy(ws->stage_K + 1, s->care.K, sizeof(double) * 10);
     s->status = st;
     s->saturated = sat;
     tel[0] = (double)st;
@@ -235,6 +241,8 @@ static int b747_outer_step(b747_ws *ws, const double *in, double *tel)
     /* glue: controller inputs and earlier loops' outputs -> x, ref, theta, setpoint */
     ws->arg[0] = in;
     ws->arg[1] = ws->stage_u;
+    ws->arg[2] = ws->xc;
+    ws->arg[3] = ws->stage_K;
     ws->res[0] = s->x;
     ws->res[1] = s->ref;
     ws->res[2] = s->theta;
@@ -321,6 +329,7 @@ done:
         s->u_prev[j] = s->u[j];
         ws->stage_u[3 + j] = s->u[j];
     }
+    memcpy(ws->stage_K + 11, s->care.K, sizeof(double) * 21);
     s->status = st;
     s->saturated = sat;
     tel[0] = (double)st;
@@ -345,6 +354,8 @@ static int b747_inner_step(b747_ws *ws, const double *in, double *tel)
     /* glue: controller inputs and earlier loops' outputs -> x, ref, theta, setpoint */
     ws->arg[0] = in;
     ws->arg[1] = ws->stage_u;
+    ws->arg[2] = ws->xc;
+    ws->arg[3] = ws->stage_K;
     ws->res[0] = s->x;
     ws->res[1] = s->ref;
     ws->res[2] = s->theta;
@@ -431,6 +442,7 @@ done:
         s->u_prev[j] = s->u[j];
         ws->stage_u[6 + j] = s->u[j];
     }
+    memcpy(ws->stage_K + 32, s->care.K, sizeof(double) * 21);
     s->status = st;
     s->saturated = sat;
     tel[0] = (double)st;
@@ -446,6 +458,7 @@ void b747_init(b747_ws *ws)
 {
     memset(ws, 0, sizeof(*ws));
     ws->dt = 0.02;
+
     b747_speed_care_init(&ws->s0.care);
     b747_path_care_init(&ws->s1.care);
     b747_outer_care_init(&ws->s2.care);
@@ -475,11 +488,14 @@ int b747_step(b747_ws *ws, const double *in, double *out)
     /* controller outputs from the inputs and the loops' outputs */
     ws->arg[0] = in;
     ws->arg[1] = ws->stage_u;
+    ws->arg[2] = ws->xc;
+    ws->arg[3] = ws->stage_K;
     ws->res[0] = out;
     if (b747_output(ws->arg, ws->res, ws->iw, ws->w, 0) != 0 || !finite_vec(out, 14)) {
         memset(out, 0, sizeof(double) * 14);
         worst = FTGC_ERR_NONFINITE;
     }
+
     ws->steps += 1;
     return worst == FTGC_OK_COLD ? FTGC_OK : worst;
 }
@@ -517,6 +533,18 @@ const char *b747_source_hash(void)
 int b747_n_in(void)
 {
     return B747_N_IN;
+}
+
+int b747_states(const b747_ws *ws, double *xc)
+{
+    memcpy(xc, ws->xc, sizeof(double) * 1);
+    return 0;
+}
+
+int b747_set_states(b747_ws *ws, const double *xc)
+{
+    memcpy(ws->xc, xc, sizeof(double) * 1);
+    return 0;
 }
 
 int b747_n_out(void)

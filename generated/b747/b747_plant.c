@@ -66,5 +66,5 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "d4c2cf6e96bec548d8aa3b9d925080fa5c6440ceef61e2810781af7fb0b0e110";
+    return "c8b1076a4c3808c57d8e35a374463b9546608bacb47e01dd83d1c49822cf5c6d";
 }

@@ -24,7 +24,7 @@ extern "C" {
 #define REF_BLEND_N_OUT 2
 #define REF_BLEND_N_TEL 6
 #define REF_BLEND_N_STAGES 1
-#define REF_BLEND_SOURCE_HASH "b23d98ee49346919db008cbb47e8b0b9400492615551b4f9e1d028fbb6124d8c"
+#define REF_BLEND_SOURCE_HASH "e0fb1181b4d3c631093f06ceedebdbc609727d136c0f3e2ea9b25bbfcec952f3"
 
 /* loop "coupled": augmented state [x1, x2, x3], inputs [u1, u2] */
 typedef struct {
@@ -40,10 +40,12 @@ typedef struct {
 typedef struct {
     ref_blend_coupled_mem s0;
     double stage_u[2];   /* outputs of all loops, in stage order (inputs to later stages) */
+    double stage_K[6];   /* last valid gains of all loops (each m x n_aug, column-major) */
+    double xc[1], xc_dot[1];   /* controller states */
     double dt;
     long steps;
     /* CasADi work arrays (sizes from the generated functions) */
-    const casadi_real *arg[3];
+    const casadi_real *arg[4];
     casadi_real *res[5];
     casadi_int iw[1];
     casadi_real w[11];
@@ -57,6 +59,9 @@ long ref_blend_ws_size(void);
 const char *ref_blend_source_hash(void);
 int ref_blend_n_in(void);
 int ref_blend_n_out(void);
+/* Controller states (n = 0): read into / write from xc (e.g. adaptive gains); returns n. */
+int ref_blend_states(const ref_blend_ws *ws, double *xc);
+int ref_blend_set_states(ref_blend_ws *ws, const double *xc);
 
 #ifdef __cplusplus
 }

@@ -9,7 +9,7 @@ Outputs : u1, u2
 """
 
 MODEL = "ref_blend"
-SOURCE_HASH = "b23d98ee49346919db008cbb47e8b0b9400492615551b4f9e1d028fbb6124d8c"
+SOURCE_HASH = "e0fb1181b4d3c631093f06ceedebdbc609727d136c0f3e2ea9b25bbfcec952f3"
 DT = 0.01
 INPUTS = ['x1', 'x2', 'x3']
 OUTPUTS = ['u1', 'u2']

@@ -32,6 +32,7 @@ extern "C" {
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
@@ -39,6 +40,7 @@ extern "C" {
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_s5 CASADI_PREFIX(s5)
+#define casadi_s6 CASADI_PREFIX(s6)
 
 /* Symbol visibility in DLLs */
 #ifndef CASADI_SYMBOL_EXPORT
@@ -79,11 +81,12 @@ CASADI_SYMBOL_EXPORT int ref_blend_casadi_casadi_real_size(void) { return (int) 
 static const casadi_int casadi_s0[3] = {3, 1, 1};
 static const casadi_int casadi_s1[3] = {2, 1, 1};
 static const casadi_int casadi_s2[3] = {0, 1, 1};
-static const casadi_int casadi_s3[3] = {3, 3, 1};
-static const casadi_int casadi_s4[3] = {3, 2, 1};
-static const casadi_int casadi_s5[3] = {2, 2, 1};
+static const casadi_int casadi_s3[3] = {6, 1, 1};
+static const casadi_int casadi_s4[3] = {3, 3, 1};
+static const casadi_int casadi_s5[3] = {3, 2, 1};
+static const casadi_int casadi_s6[3] = {2, 2, 1};
 
-/* ref_blend_coupled_glue:(in[3],stage_u[2])->(x[3],ref[0],theta[0],setpoint[3]) */
+/* ref_blend_coupled_glue:(in[3],stage_u[2],xc[0],stage_K[6])->(x[3],ref[0],theta[0],setpoint[3]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -127,7 +130,7 @@ CASADI_SYMBOL_EXPORT void ref_blend_coupled_glue_incref(void) {
 CASADI_SYMBOL_EXPORT void ref_blend_coupled_glue_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int ref_blend_coupled_glue_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int ref_blend_coupled_glue_n_in(void) { return 4;}
 
 CASADI_SYMBOL_EXPORT casadi_int ref_blend_coupled_glue_n_out(void) { return 4;}
 
@@ -143,6 +146,8 @@ CASADI_SYMBOL_EXPORT const char* ref_blend_coupled_glue_name_in(casadi_int i) {
   switch (i) {
     case 0: return "in";
     case 1: return "stage_u";
+    case 2: return "xc";
+    case 3: return "stage_K";
     default: return 0;
   }
 }
@@ -163,6 +168,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* ref_blend_coupled_glue_sparsity_in(casadi
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
     default: return 0;
   }
 }
@@ -183,7 +190,7 @@ CASADI_SYMBOL_EXPORT int ref_blend_coupled_glue_work(casadi_int *sz_arg, casadi_
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2;
+  if (sz_arg) *sz_arg = 4;
   if (sz_res) *sz_res = 4;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -195,7 +202,7 @@ CASADI_SYMBOL_EXPORT int ref_blend_coupled_glue_work_bytes(casadi_int *sz_arg, c
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 4*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
@@ -408,10 +415,10 @@ CASADI_SYMBOL_EXPORT const casadi_int* ref_blend_coupled_sdc_sparsity_in(casadi_
 CASADI_SYMBOL_EXPORT const casadi_int* ref_blend_coupled_sdc_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s3;
-    case 1: return casadi_s4;
-    case 2: return casadi_s3;
-    case 3: return casadi_s5;
+    case 0: return casadi_s4;
+    case 1: return casadi_s5;
+    case 2: return casadi_s4;
+    case 3: return casadi_s6;
     case 4: return casadi_s1;
     default: return 0;
   }
@@ -441,7 +448,7 @@ CASADI_SYMBOL_EXPORT int ref_blend_coupled_sdc_work_bytes(casadi_int *sz_arg, ca
   return 0;
 }
 
-/* ref_blend_output:(in[3],stage_u[2])->(out[2]) */
+/* ref_blend_output:(in[3],stage_u[2],xc[0],stage_K[6])->(out[2]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -479,7 +486,7 @@ CASADI_SYMBOL_EXPORT void ref_blend_output_incref(void) {
 CASADI_SYMBOL_EXPORT void ref_blend_output_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int ref_blend_output_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int ref_blend_output_n_in(void) { return 4;}
 
 CASADI_SYMBOL_EXPORT casadi_int ref_blend_output_n_out(void) { return 1;}
 
@@ -495,6 +502,8 @@ CASADI_SYMBOL_EXPORT const char* ref_blend_output_name_in(casadi_int i) {
   switch (i) {
     case 0: return "in";
     case 1: return "stage_u";
+    case 2: return "xc";
+    case 3: return "stage_K";
     default: return 0;
   }
 }
@@ -512,6 +521,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* ref_blend_output_sparsity_in(casadi_int i
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
     default: return 0;
   }
 }
@@ -529,7 +540,7 @@ CASADI_SYMBOL_EXPORT int ref_blend_output_work(casadi_int *sz_arg, casadi_int* s
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2;
+  if (sz_arg) *sz_arg = 4;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -541,7 +552,113 @@ CASADI_SYMBOL_EXPORT int ref_blend_output_work_bytes(casadi_int *sz_arg, casadi_
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* ref_blend_xc_rate:(in[3],stage_u[2],xc[0],stage_K[6])->(xc_dot[0]) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int ref_blend_xc_rate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f3(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int ref_blend_xc_rate_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void ref_blend_xc_rate_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void ref_blend_xc_rate_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void ref_blend_xc_rate_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int ref_blend_xc_rate_n_in(void) { return 4;}
+
+CASADI_SYMBOL_EXPORT casadi_int ref_blend_xc_rate_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real ref_blend_xc_rate_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* ref_blend_xc_rate_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "in";
+    case 1: return "stage_u";
+    case 2: return "xc";
+    case 3: return "stage_K";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* ref_blend_xc_rate_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "xc_dot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* ref_blend_xc_rate_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* ref_blend_xc_rate_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int ref_blend_xc_rate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 4;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int ref_blend_xc_rate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);

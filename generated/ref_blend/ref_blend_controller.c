@@ -31,6 +31,8 @@ static int ref_blend_coupled_step(ref_blend_ws *ws, const double *in, double *te
     /* glue: controller inputs and earlier loops' outputs -> x, ref, theta, setpoint */
     ws->arg[0] = in;
     ws->arg[1] = ws->stage_u;
+    ws->arg[2] = ws->xc;
+    ws->arg[3] = ws->stage_K;
     ws->res[0] = s->x;
     ws->res[1] = s->ref;
     ws->res[2] = s->theta;
@@ -103,6 +105,7 @@ done:
         s->u_prev[j] = s->u[j];
         ws->stage_u[0 + j] = s->u[j];
     }
+    memcpy(ws->stage_K + 0, s->care.K, sizeof(double) * 6);
     s->status = st;
     s->saturated = sat;
     tel[0] = (double)st;
@@ -118,6 +121,7 @@ void ref_blend_init(ref_blend_ws *ws)
 {
     memset(ws, 0, sizeof(*ws));
     ws->dt = 0.01;
+
     ref_blend_coupled_care_init(&ws->s0.care);
 }
 
@@ -132,11 +136,14 @@ int ref_blend_step(ref_blend_ws *ws, const double *in, double *out)
     /* controller outputs from the inputs and the loops' outputs */
     ws->arg[0] = in;
     ws->arg[1] = ws->stage_u;
+    ws->arg[2] = ws->xc;
+    ws->arg[3] = ws->stage_K;
     ws->res[0] = out;
     if (ref_blend_output(ws->arg, ws->res, ws->iw, ws->w, 0) != 0 || !finite_vec(out, 2)) {
         memset(out, 0, sizeof(double) * 2);
         worst = FTGC_ERR_NONFINITE;
     }
+
     ws->steps += 1;
     return worst == FTGC_OK_COLD ? FTGC_OK : worst;
 }
@@ -165,6 +172,18 @@ const char *ref_blend_source_hash(void)
 int ref_blend_n_in(void)
 {
     return REF_BLEND_N_IN;
+}
+
+int ref_blend_states(const ref_blend_ws *ws, double *xc)
+{
+    memcpy(xc, ws->xc, sizeof(double) * 1);
+    return 0;
+}
+
+int ref_blend_set_states(ref_blend_ws *ws, const double *xc)
+{
+    memcpy(ws->xc, xc, sizeof(double) * 1);
+    return 0;
 }
 
 int ref_blend_n_out(void)

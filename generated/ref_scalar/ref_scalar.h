@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SCALAR_N_OUT 1
 #define REF_SCALAR_N_TEL 6
 #define REF_SCALAR_N_STAGES 1
-#define REF_SCALAR_SOURCE_HASH "f5713617fae504844150656f9cd46f018bd1885a3632b0b4dc2e642705fa99d6"
+#define REF_SCALAR_SOURCE_HASH "c8faa40228a445b36520403000e87938d5906cba7dbeb8bc01e11a8d71b19164"
 
 /* loop "cubic": augmented state [x], inputs [u] */
 typedef struct {
@@ -40,10 +40,12 @@ typedef struct {
 typedef struct {
     ref_scalar_cubic_mem s0;
     double stage_u[1];   /* outputs of all loops, in stage order (inputs to later stages) */
+    double stage_K[1];   /* last valid gains of all loops (each m x n_aug, column-major) */
+    double xc[1], xc_dot[1];   /* controller states */
     double dt;
     long steps;
     /* CasADi work arrays (sizes from the generated functions) */
-    const casadi_real *arg[3];
+    const casadi_real *arg[4];
     casadi_real *res[5];
     casadi_int iw[1];
     casadi_real w[8];
@@ -57,6 +59,9 @@ long ref_scalar_ws_size(void);
 const char *ref_scalar_source_hash(void);
 int ref_scalar_n_in(void);
 int ref_scalar_n_out(void);
+/* Controller states (n = 0): read into / write from xc (e.g. adaptive gains); returns n. */
+int ref_scalar_states(const ref_scalar_ws *ws, double *xc);
+int ref_scalar_set_states(ref_scalar_ws *ws, const double *xc);
 
 #ifdef __cplusplus
 }

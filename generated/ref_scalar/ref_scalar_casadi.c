@@ -32,6 +32,7 @@ extern "C" {
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
@@ -78,7 +79,7 @@ CASADI_SYMBOL_EXPORT int ref_scalar_casadi_casadi_real_size(void) { return (int)
 static const casadi_int casadi_s0[3] = {1, 1, 1};
 static const casadi_int casadi_s1[3] = {0, 1, 1};
 
-/* ref_scalar_cubic_glue:(in,stage_u)->(x,ref[0],theta[0],setpoint) */
+/* ref_scalar_cubic_glue:(in,stage_u,xc[0],stage_K)->(x,ref[0],theta[0],setpoint) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -116,7 +117,7 @@ CASADI_SYMBOL_EXPORT void ref_scalar_cubic_glue_incref(void) {
 CASADI_SYMBOL_EXPORT void ref_scalar_cubic_glue_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int ref_scalar_cubic_glue_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int ref_scalar_cubic_glue_n_in(void) { return 4;}
 
 CASADI_SYMBOL_EXPORT casadi_int ref_scalar_cubic_glue_n_out(void) { return 4;}
 
@@ -132,6 +133,8 @@ CASADI_SYMBOL_EXPORT const char* ref_scalar_cubic_glue_name_in(casadi_int i) {
   switch (i) {
     case 0: return "in";
     case 1: return "stage_u";
+    case 2: return "xc";
+    case 3: return "stage_K";
     default: return 0;
   }
 }
@@ -152,6 +155,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* ref_scalar_cubic_glue_sparsity_in(casadi_
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s0;
     default: return 0;
   }
 }
@@ -172,7 +177,7 @@ CASADI_SYMBOL_EXPORT int ref_scalar_cubic_glue_work(casadi_int *sz_arg, casadi_i
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2;
+  if (sz_arg) *sz_arg = 4;
   if (sz_res) *sz_res = 4;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -184,7 +189,7 @@ CASADI_SYMBOL_EXPORT int ref_scalar_cubic_glue_work_bytes(casadi_int *sz_arg, ca
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 4*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
@@ -343,7 +348,7 @@ CASADI_SYMBOL_EXPORT int ref_scalar_cubic_sdc_work_bytes(casadi_int *sz_arg, cas
   return 0;
 }
 
-/* ref_scalar_output:(in,stage_u)->(out) */
+/* ref_scalar_output:(in,stage_u,xc[0],stage_K)->(out) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -379,7 +384,7 @@ CASADI_SYMBOL_EXPORT void ref_scalar_output_incref(void) {
 CASADI_SYMBOL_EXPORT void ref_scalar_output_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int ref_scalar_output_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int ref_scalar_output_n_in(void) { return 4;}
 
 CASADI_SYMBOL_EXPORT casadi_int ref_scalar_output_n_out(void) { return 1;}
 
@@ -395,6 +400,8 @@ CASADI_SYMBOL_EXPORT const char* ref_scalar_output_name_in(casadi_int i) {
   switch (i) {
     case 0: return "in";
     case 1: return "stage_u";
+    case 2: return "xc";
+    case 3: return "stage_K";
     default: return 0;
   }
 }
@@ -412,6 +419,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* ref_scalar_output_sparsity_in(casadi_int 
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s0;
     default: return 0;
   }
 }
@@ -429,7 +438,7 @@ CASADI_SYMBOL_EXPORT int ref_scalar_output_work(casadi_int *sz_arg, casadi_int* 
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2;
+  if (sz_arg) *sz_arg = 4;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -441,7 +450,113 @@ CASADI_SYMBOL_EXPORT int ref_scalar_output_work_bytes(casadi_int *sz_arg, casadi
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* ref_scalar_xc_rate:(in,stage_u,xc[0],stage_K)->(xc_dot[0]) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int ref_scalar_xc_rate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f3(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int ref_scalar_xc_rate_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void ref_scalar_xc_rate_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void ref_scalar_xc_rate_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void ref_scalar_xc_rate_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int ref_scalar_xc_rate_n_in(void) { return 4;}
+
+CASADI_SYMBOL_EXPORT casadi_int ref_scalar_xc_rate_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real ref_scalar_xc_rate_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* ref_scalar_xc_rate_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "in";
+    case 1: return "stage_u";
+    case 2: return "xc";
+    case 3: return "stage_K";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* ref_scalar_xc_rate_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "xc_dot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* ref_scalar_xc_rate_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* ref_scalar_xc_rate_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int ref_scalar_xc_rate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 4;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int ref_scalar_xc_rate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);

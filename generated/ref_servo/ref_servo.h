@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SERVO_N_OUT 1
 #define REF_SERVO_N_TEL 6
 #define REF_SERVO_N_STAGES 1
-#define REF_SERVO_SOURCE_HASH "578b2921c4c690a7016e3e777d6e67fa7ecea2b25cf721df4458dcac3e07a590"
+#define REF_SERVO_SOURCE_HASH "9c77273fdff5c8a0cc57e72a091cc482fc0cddc5ef9a2b9f5c1c2018757e0d10"
 
 /* loop "pitch": augmented state [int_theta, theta, q, z], inputs [u] */
 typedef struct {
@@ -40,10 +40,12 @@ typedef struct {
 typedef struct {
     ref_servo_pitch_mem s0;
     double stage_u[1];   /* outputs of all loops, in stage order (inputs to later stages) */
+    double stage_K[4];   /* last valid gains of all loops (each m x n_aug, column-major) */
+    double xc[1], xc_dot[1];   /* controller states */
     double dt;
     long steps;
     /* CasADi work arrays (sizes from the generated functions) */
-    const casadi_real *arg[3];
+    const casadi_real *arg[4];
     casadi_real *res[5];
     casadi_int iw[1];
     casadi_real w[10];
@@ -57,6 +59,9 @@ long ref_servo_ws_size(void);
 const char *ref_servo_source_hash(void);
 int ref_servo_n_in(void);
 int ref_servo_n_out(void);
+/* Controller states (n = 0): read into / write from xc (e.g. adaptive gains); returns n. */
+int ref_servo_states(const ref_servo_ws *ws, double *xc);
+int ref_servo_set_states(ref_servo_ws *ws, const double *xc);
 
 #ifdef __cplusplus
 }

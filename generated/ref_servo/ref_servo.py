@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_servo"
-SOURCE_HASH = "578b2921c4c690a7016e3e777d6e67fa7ecea2b25cf721df4458dcac3e07a590"
+SOURCE_HASH = "9c77273fdff5c8a0cc57e72a091cc482fc0cddc5ef9a2b9f5c1c2018757e0d10"
 DT = 0.005
 INPUTS = ['theta', 'q', 'ref_theta', 'd']
 OUTPUTS = ['u']

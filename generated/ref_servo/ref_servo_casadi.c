@@ -32,11 +32,13 @@ extern "C" {
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
+#define casadi_s4 CASADI_PREFIX(s4)
 
 /* Symbol visibility in DLLs */
 #ifndef CASADI_SYMBOL_EXPORT
@@ -76,10 +78,11 @@ CASADI_SYMBOL_EXPORT int ref_servo_casadi_casadi_real_size(void) { return (int) 
 
 static const casadi_int casadi_s0[3] = {4, 1, 1};
 static const casadi_int casadi_s1[3] = {1, 1, 1};
-static const casadi_int casadi_s2[3] = {2, 1, 1};
-static const casadi_int casadi_s3[3] = {4, 4, 1};
+static const casadi_int casadi_s2[3] = {0, 1, 1};
+static const casadi_int casadi_s3[3] = {2, 1, 1};
+static const casadi_int casadi_s4[3] = {4, 4, 1};
 
-/* ref_servo_pitch_glue:(in[4],stage_u)->(x[2],ref,theta,setpoint[2]) */
+/* ref_servo_pitch_glue:(in[4],stage_u,xc[0],stage_K[4])->(x[2],ref,theta,setpoint[2]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -124,7 +127,7 @@ CASADI_SYMBOL_EXPORT void ref_servo_pitch_glue_incref(void) {
 CASADI_SYMBOL_EXPORT void ref_servo_pitch_glue_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int ref_servo_pitch_glue_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int ref_servo_pitch_glue_n_in(void) { return 4;}
 
 CASADI_SYMBOL_EXPORT casadi_int ref_servo_pitch_glue_n_out(void) { return 4;}
 
@@ -140,6 +143,8 @@ CASADI_SYMBOL_EXPORT const char* ref_servo_pitch_glue_name_in(casadi_int i) {
   switch (i) {
     case 0: return "in";
     case 1: return "stage_u";
+    case 2: return "xc";
+    case 3: return "stage_K";
     default: return 0;
   }
 }
@@ -160,6 +165,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* ref_servo_pitch_glue_sparsity_in(casadi_i
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s0;
     default: return 0;
   }
 }
@@ -167,10 +174,10 @@ CASADI_SYMBOL_EXPORT const casadi_int* ref_servo_pitch_glue_sparsity_in(casadi_i
 CASADI_SYMBOL_EXPORT const casadi_int* ref_servo_pitch_glue_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s2;
+    case 0: return casadi_s3;
     case 1: return casadi_s1;
     case 2: return casadi_s1;
-    case 3: return casadi_s2;
+    case 3: return casadi_s3;
     default: return 0;
   }
 }
@@ -180,7 +187,7 @@ CASADI_SYMBOL_EXPORT int ref_servo_pitch_glue_work(casadi_int *sz_arg, casadi_in
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2;
+  if (sz_arg) *sz_arg = 4;
   if (sz_res) *sz_res = 4;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -192,7 +199,7 @@ CASADI_SYMBOL_EXPORT int ref_servo_pitch_glue_work_bytes(casadi_int *sz_arg, cas
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 4*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
@@ -375,7 +382,7 @@ CASADI_SYMBOL_EXPORT const char* ref_servo_pitch_sdc_name_out(casadi_int i) {
 CASADI_SYMBOL_EXPORT const casadi_int* ref_servo_pitch_sdc_sparsity_in(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s2;
+    case 0: return casadi_s3;
     case 1: return casadi_s1;
     case 2: return casadi_s1;
     default: return 0;
@@ -385,9 +392,9 @@ CASADI_SYMBOL_EXPORT const casadi_int* ref_servo_pitch_sdc_sparsity_in(casadi_in
 CASADI_SYMBOL_EXPORT const casadi_int* ref_servo_pitch_sdc_sparsity_out(casadi_int i) {
   (void)i;
   switch (i) {
-    case 0: return casadi_s3;
+    case 0: return casadi_s4;
     case 1: return casadi_s0;
-    case 2: return casadi_s3;
+    case 2: return casadi_s4;
     case 3: return casadi_s1;
     case 4: return casadi_s1;
     default: return 0;
@@ -418,7 +425,7 @@ CASADI_SYMBOL_EXPORT int ref_servo_pitch_sdc_work_bytes(casadi_int *sz_arg, casa
   return 0;
 }
 
-/* ref_servo_output:(in[4],stage_u)->(out) */
+/* ref_servo_output:(in[4],stage_u,xc[0],stage_K[4])->(out) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -454,7 +461,7 @@ CASADI_SYMBOL_EXPORT void ref_servo_output_incref(void) {
 CASADI_SYMBOL_EXPORT void ref_servo_output_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int ref_servo_output_n_in(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int ref_servo_output_n_in(void) { return 4;}
 
 CASADI_SYMBOL_EXPORT casadi_int ref_servo_output_n_out(void) { return 1;}
 
@@ -470,6 +477,8 @@ CASADI_SYMBOL_EXPORT const char* ref_servo_output_name_in(casadi_int i) {
   switch (i) {
     case 0: return "in";
     case 1: return "stage_u";
+    case 2: return "xc";
+    case 3: return "stage_K";
     default: return 0;
   }
 }
@@ -487,6 +496,8 @@ CASADI_SYMBOL_EXPORT const casadi_int* ref_servo_output_sparsity_in(casadi_int i
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s0;
     default: return 0;
   }
 }
@@ -504,7 +515,7 @@ CASADI_SYMBOL_EXPORT int ref_servo_output_work(casadi_int *sz_arg, casadi_int* s
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2;
+  if (sz_arg) *sz_arg = 4;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -516,7 +527,113 @@ CASADI_SYMBOL_EXPORT int ref_servo_output_work_bytes(casadi_int *sz_arg, casadi_
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* ref_servo_xc_rate:(in[4],stage_u,xc[0],stage_K[4])->(xc_dot[0]) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int ref_servo_xc_rate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f3(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int ref_servo_xc_rate_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void ref_servo_xc_rate_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void ref_servo_xc_rate_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void ref_servo_xc_rate_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int ref_servo_xc_rate_n_in(void) { return 4;}
+
+CASADI_SYMBOL_EXPORT casadi_int ref_servo_xc_rate_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real ref_servo_xc_rate_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* ref_servo_xc_rate_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "in";
+    case 1: return "stage_u";
+    case 2: return "xc";
+    case 3: return "stage_K";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* ref_servo_xc_rate_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "xc_dot";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* ref_servo_xc_rate_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* ref_servo_xc_rate_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int ref_servo_xc_rate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 4;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int ref_servo_xc_rate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);

@@ -31,7 +31,7 @@ const casadi_int* ref_servo_pitch_glue_sparsity_in(casadi_int i);
 const casadi_int* ref_servo_pitch_glue_sparsity_out(casadi_int i);
 int ref_servo_pitch_glue_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int ref_servo_pitch_glue_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define ref_servo_pitch_glue_SZ_ARG 2
+#define ref_servo_pitch_glue_SZ_ARG 4
 #define ref_servo_pitch_glue_SZ_RES 4
 #define ref_servo_pitch_glue_SZ_IW 0
 #define ref_servo_pitch_glue_SZ_W 0
@@ -67,10 +67,28 @@ const casadi_int* ref_servo_output_sparsity_in(casadi_int i);
 const casadi_int* ref_servo_output_sparsity_out(casadi_int i);
 int ref_servo_output_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int ref_servo_output_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define ref_servo_output_SZ_ARG 2
+#define ref_servo_output_SZ_ARG 4
 #define ref_servo_output_SZ_RES 1
 #define ref_servo_output_SZ_IW 0
 #define ref_servo_output_SZ_W 0
+int ref_servo_xc_rate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int ref_servo_xc_rate_checkout(void);
+void ref_servo_xc_rate_release(int mem);
+void ref_servo_xc_rate_incref(void);
+void ref_servo_xc_rate_decref(void);
+casadi_int ref_servo_xc_rate_n_in(void);
+casadi_int ref_servo_xc_rate_n_out(void);
+casadi_real ref_servo_xc_rate_default_in(casadi_int i);
+const char* ref_servo_xc_rate_name_in(casadi_int i);
+const char* ref_servo_xc_rate_name_out(casadi_int i);
+const casadi_int* ref_servo_xc_rate_sparsity_in(casadi_int i);
+const casadi_int* ref_servo_xc_rate_sparsity_out(casadi_int i);
+int ref_servo_xc_rate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int ref_servo_xc_rate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define ref_servo_xc_rate_SZ_ARG 4
+#define ref_servo_xc_rate_SZ_RES 1
+#define ref_servo_xc_rate_SZ_IW 0
+#define ref_servo_xc_rate_SZ_W 0
 void ref_servo_casadi_casadi_version(int* major, int* minor, int* patch);
 int ref_servo_casadi_casadi_int_size(void);
 int ref_servo_casadi_casadi_real_size(void);

@@ -31,6 +31,8 @@ static int ref_servo_pitch_step(ref_servo_ws *ws, const double *in, double *tel)
     /* glue: controller inputs and earlier loops' outputs -> x, ref, theta, setpoint */
     ws->arg[0] = in;
     ws->arg[1] = ws->stage_u;
+    ws->arg[2] = ws->xc;
+    ws->arg[3] = ws->stage_K;
     ws->res[0] = s->x;
     ws->res[1] = s->ref;
     ws->res[2] = s->theta;
@@ -113,6 +115,7 @@ done:
         s->u_prev[j] = s->u[j];
         ws->stage_u[0 + j] = s->u[j];
     }
+    memcpy(ws->stage_K + 0, s->care.K, sizeof(double) * 4);
     s->status = st;
     s->saturated = sat;
     tel[0] = (double)st;
@@ -128,6 +131,7 @@ void ref_servo_init(ref_servo_ws *ws)
 {
     memset(ws, 0, sizeof(*ws));
     ws->dt = 0.005;
+
     ref_servo_pitch_care_init(&ws->s0.care);
 }
 
@@ -142,11 +146,14 @@ int ref_servo_step(ref_servo_ws *ws, const double *in, double *out)
     /* controller outputs from the inputs and the loops' outputs */
     ws->arg[0] = in;
     ws->arg[1] = ws->stage_u;
+    ws->arg[2] = ws->xc;
+    ws->arg[3] = ws->stage_K;
     ws->res[0] = out;
     if (ref_servo_output(ws->arg, ws->res, ws->iw, ws->w, 0) != 0 || !finite_vec(out, 1)) {
         memset(out, 0, sizeof(double) * 1);
         worst = FTGC_ERR_NONFINITE;
     }
+
     ws->steps += 1;
     return worst == FTGC_OK_COLD ? FTGC_OK : worst;
 }
@@ -175,6 +182,18 @@ const char *ref_servo_source_hash(void)
 int ref_servo_n_in(void)
 {
     return REF_SERVO_N_IN;
+}
+
+int ref_servo_states(const ref_servo_ws *ws, double *xc)
+{
+    memcpy(xc, ws->xc, sizeof(double) * 1);
+    return 0;
+}
+
+int ref_servo_set_states(ref_servo_ws *ws, const double *xc)
+{
+    memcpy(ws->xc, xc, sizeof(double) * 1);
+    return 0;
 }
 
 int ref_servo_n_out(void)
