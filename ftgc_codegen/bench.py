@@ -103,6 +103,7 @@ def main(argv=None):
     ap.add_argument("--native", action="store_true", help="also build with -O3 -march=native")
     ap.add_argument("--out", type=Path, help="write bench.json here")
     ap.add_argument("--json", action="store_true", help="print one JSON document instead of the table")
+    ap.add_argument("--riccati-only", action="store_true", help="skip the controller, closed-loop and build figures")
     args = ap.parse_args(argv)
 
     try:
@@ -192,10 +193,12 @@ def main(argv=None):
             if slycot is not None:
                 rows.append(("ratio", n, m, "slycot / C warm", np.median(tsy) / wm, np.nan, np.nan, ""))
 
+    if not args.riccati_only:
+        rows += _system_rows(args.repeat)
     machine = _machine()
     doc = {"machine": machine, "steps": args.steps, "rows": [
         {"build": label, "n": n, "m": m, "what": what, "median": _num(med), "min": _num(lo), "max": _num(hi),
-         "unit": "ratio" if label == "ratio" else "us", "note": note} for label, n, m, what, med, lo, hi, note in rows]}
+         "unit": _unit(label, what), "note": note} for label, n, m, what, med, lo, hi, note in rows]}
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "bench.json").write_text(json.dumps(doc, indent=2) + "\n")
@@ -206,13 +209,95 @@ def main(argv=None):
     print(f"drifting sequences: {args.steps} steps, ~1e-3 relative change of A per step, Q = I, R = I")
     print(f"{'build':<18} {'n':>2} {'m':>2}  {'what':<28} {'median':>10} {'min':>10} {'max':>10}  note")
     for label, n, m, what, med, lo, hi, note in rows:
-        unit = "x" if label == "ratio" else "us"
+        unit = _unit(label, what)
 
         def f(v: float) -> str:
             return f"{v:10.2f}" if np.isfinite(v) else f"{'':>10}"
 
         print(f"{label:<18} {n:>2} {m:>2}  {what:<28} {f(med)} {f(lo)} {f(hi)}  [{unit}] {note}")
     return doc
+
+
+def _system_rows(repeat: int) -> list[tuple]:
+    """B747 controller step per call from Python, the 300 s approach closed loop, and builds (clean and no-op)."""
+    import shutil
+    import subprocess
+    import sys
+
+    from . import paths
+    from .build import build
+    from .registry import model_names
+
+    rows: list[tuple] = []
+    # builds first: all models from clean (generation + compilation), then a no-op rebuild, each as a process
+    t_clean = []
+    for _ in range(1):
+        shutil.rmtree(paths.BUILD, ignore_errors=True)
+        t0 = time.perf_counter()
+        p = subprocess.run([sys.executable, "-m", "ftgc_codegen.cli", "build", "--force"], capture_output=True,
+                           text=True, cwd=paths.ROOT)
+        t_clean.append(time.perf_counter() - t0)
+        if p.returncode != 0:
+            raise RuntimeError(p.stderr)
+    rows.append(("build", 0, 0, "all models from clean [s]", t_clean[0], t_clean[0], t_clean[0],
+                 f"{len(model_names())} models, generate + compile"))
+    t_noop = []
+    for _ in range(max(3, repeat)):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "ftgc_codegen.cli", "build"], capture_output=True, cwd=paths.ROOT)
+        t_noop.append(time.perf_counter() - t0)
+    rows.append(("build", 0, 0, "no-op rebuild [s]", *stats(t_noop), "process start + hashing"))
+    # the B747 controller step (guidance + four SDRE loops) per call from Python, in closed loop
+    from .scenarios.b747 import _approach, fly
+
+    build("b747")
+    times: list[float] = []
+    from .runtime import load_controller
+
+    ctrl = load_controller("b747")
+    orig = ctrl.step_buffer
+
+    def timed() -> int:
+        t0 = time.perf_counter()
+        st = orig()
+        times.append((time.perf_counter() - t0) * 1e6)
+        return st
+
+    import ftgc_codegen.scenarios.b747 as b7
+
+    real_load = b7.load_controller
+    b7.load_controller = lambda name: _Timed(ctrl, timed)
+    try:
+        fly(60.0, lambda t, c: None, guidance=b7.APPROACH, damage=b7.APPROACH_DAMAGE)
+    finally:
+        b7.load_controller = real_load
+    rows.append(("b747", 0, 0, "controller step per call [us]", *stats(times[10:]), "guidance + 4 SDRE loops"))
+    walls = []
+    for _ in range(max(1, repeat // 2)):
+        t0 = time.perf_counter()
+        res = _approach(300.0)
+        walls.append(time.perf_counter() - t0)
+    sim_t = float(res.series["t_s"][-1])
+    rows.append(("b747", 0, 0, "b747-approach wall [s]", *stats(walls), f"{sim_t:.0f} s simulated (to touchdown)"))
+    rows.append(("ratio", 0, 0, "approach real time / wall", sim_t / float(np.median(walls)), np.nan, np.nan, ""))
+    return rows
+
+
+class _Timed:
+    """A controller whose step_buffer is timed (everything else delegates)."""
+
+    def __init__(self, ctrl, timed) -> None:
+        self._c = ctrl
+        self.step_buffer = timed
+
+    def __getattr__(self, name: str):
+        return getattr(self._c, name)
+
+
+def _unit(label: str, what: str) -> str:
+    if label == "ratio":
+        return "x"
+    return "s" if what.endswith("[s]") else "us"
 
 
 def _num(v: float) -> float | None:

@@ -14,6 +14,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--native", action="store_true", help="also build with -O3 -march=native")
     p.add_argument("--out", type=Path, help="write bench.json into this folder")
     p.add_argument("--json", action="store_true", help="print one JSON document")
+    p.add_argument("--riccati-only", action="store_true", help="only the Riccati figures (no builds, no closed loop)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -26,5 +27,7 @@ def run(args: argparse.Namespace) -> int:
         argv += ["--out", str(args.out)]
     if args.json:
         argv.append("--json")
+    if args.riccati_only:
+        argv.append("--riccati-only")
     main(argv)
     return 0
