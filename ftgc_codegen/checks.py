@@ -155,6 +155,34 @@ def evaluate(loop: Loop, sdc: SDC, pts: Points) -> dict[str, np.ndarray]:
     return {"rel": rel, "stab": stab, "ctrb": ctrb, "det": det, "finite": finite, "weights_ok": weights_ok}
 
 
+SYMBOLIC_SECONDS = 20.0  # budget per factorisation for the SymPy proof; the numeric check always runs
+
+
+def _with_time_limit(fn, seconds: float):
+    """Run fn with a wall-clock budget (SIGALRM on the main thread); 'timeout' when it runs out."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "setitimer"):
+        return fn()
+
+    class _Timeout(Exception):
+        pass
+
+    def handler(signum, frame):
+        raise _Timeout
+
+    old = signal.signal(signal.SIGALRM, handler)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        return fn()
+    except _Timeout:
+        return "timeout"
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
 def symbolic_exactness(loop: Loop, name: str, alpha: dict[str, float] | None = None) -> str:
     """'proved' if SymPy simplifies A x + a_z z0 + B u - f to zero, 'refuted', or 'not decided (why)'."""
     try:
@@ -163,7 +191,9 @@ def symbolic_exactness(loop: Loop, name: str, alpha: dict[str, float] | None = N
         exprs, _ = sympy_bridge.to_sympy(res, variables(loop))
     except sympy_bridge.NotSymbolic as exc:
         return f"not decided ({exc})"
-    verdict = sympy_bridge.is_zero(exprs)
+    verdict = _with_time_limit(lambda: sympy_bridge.is_zero(exprs), SYMBOLIC_SECONDS)
+    if verdict == "timeout":
+        return f"not decided (SymPy gave up after {SYMBOLIC_SECONDS:g} s)"
     if verdict is True:
         return "proved"
     if verdict is False:

@@ -13,7 +13,7 @@ import sys
 
 from .errors import FtgcError
 
-COMMANDS = ("list", "check", "build", "trim", "sim", "report", "bench")
+COMMANDS = ("list", "check", "build", "trim", "sim", "report", "bench", "campaign")
 
 
 def _parser() -> argparse.ArgumentParser:

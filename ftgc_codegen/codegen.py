@@ -215,7 +215,8 @@ def generate(model: Model, folder: Path) -> list[Path]:
             stages=specs, dt=repr(float(ctrl.dt)), n_in=len(ctrl.inputs), n_out=len(ctrl.output_names),
             n_tel=len(telemetry), n_stage_u=n_su, input_names=ctrl.input_names, output_names=list(ctrl.output_names),
             telemetry_names=telemetry, casadi=_work(funcs), output_fn=out_fn.name(),
-            xc_rate_fn=f"{model.name}_xc_rate", n_xc=len(ctrl.states), xc_init=[repr(float(v)) for v in ctrl.state_init],
+            xc_rate_fn=f"{model.name}_xc_rate", n_xc=len(ctrl.states),
+            xc_init=[repr(float(v)) for v in ctrl.state_init],
             xc_names=[s.name() for s in ctrl.states], n_stage_k=sum(s.m * s.na for s in specs),
             loop_layout=[{"loop": s.loop, "augmented_state": s.aug_names, "inputs": s.u_names} for s in specs],
         )

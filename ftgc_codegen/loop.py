@@ -94,7 +94,10 @@ def _as_sx_matrix(v: ArrayLike, shape: tuple[int, int], what: str, loop: str) ->
     if isinstance(v, ca.SX):
         m = v
     else:
-        arr = np.atleast_1d(np.asarray(v, dtype=float))
+        try:
+            arr = np.atleast_1d(np.asarray(v, dtype=float))
+        except (TypeError, ValueError):
+            raise ModelDefinitionError(f"loop '{loop}': {what} must be numbers or a casadi.SX, got {v!r}") from None
         if arr.ndim == 1 and shape[0] == shape[1] and shape[0] > 1:
             if arr.size != shape[0]:
                 raise ModelDefinitionError(f"loop '{loop}': {what} must be {shape[0]}x{shape[1]} "
@@ -119,8 +122,8 @@ class Loop:
         states: Sequence[ca.SX],
         inputs: Sequence[ca.SX],
         f: ca.SX,
-        Q: ArrayLike,
-        R: ArrayLike,
+        Q: ArrayLike | None = None,  # required; None only so that a missing weight gets a clear message
+        R: ArrayLike | None = None,
         params: Sequence[ca.SX] = (),
         track: Sequence[str] = (),
         bias: bool | None = None,
@@ -200,6 +203,10 @@ class Loop:
 
         # Weights: Q over [integral errors, states] (z is never weighted; it is stable by construction).
         nq = self.n_i + self.n
+        for what, v, k in (("Q", Q, nq), ("R", R, self.m)):
+            if v is None:
+                raise ModelDefinitionError(f"loop '{name}': missing weight {what}; give {what}= as a {k}x{k} matrix "
+                                           f"or {k} diagonal weights")
         self.Q = _as_sx_matrix(Q, (nq, nq), f"Q (over {self.n_i} integral + {self.n} states; z is not weighted)", name)
         self.R = _as_sx_matrix(R, (self.m, self.m), "R", name)
         self._check_symbols(self.Q, set(self.x_names) | set(self.theta_names), "Q")
@@ -269,6 +276,8 @@ class Loop:
             if not mat.is_constant():
                 continue  # state-dependent weights are checked pointwise over the envelope
             a = np.array(ca.DM(mat))
+            if not np.all(np.isfinite(a)):
+                raise ModelDefinitionError(f"loop '{self.name}': {what} has non-finite entries (NaN or Inf)")
             if not np.allclose(a, a.T, rtol=0, atol=1e-12 * max(1.0, np.abs(a).max())):
                 raise ModelDefinitionError(f"loop '{self.name}': {what} must be symmetric")
             ev = np.linalg.eigvalsh(a)

@@ -28,9 +28,26 @@ def input_files(model: str) -> list[Path]:
     if (mdir / "aircraft.py").exists():  # the shared 6-DOF library shapes only aircraft models' code
         files += sorted(p for p in (pkg / "aircraft").rglob("*.py") if "__pycache__" not in p.parts)
     files += sorted(paths.TEMPLATES.glob("*.j2"))
-    files += sorted(p for p in mdir.rglob("*") if p.is_file() and p.suffix in (".py", ".json")
-                    and "__pycache__" not in p.parts)
+    for d in [mdir, *_model_dependencies(model)]:
+        files += sorted(p for p in d.rglob("*") if p.is_file() and p.suffix in (".py", ".json")
+                        and "__pycache__" not in p.parts)
     return [f for f in files if f.exists()]
+
+
+def _model_dependencies(model: str) -> list[Path]:
+    """Other model folders a model imports (e.g. uav_ndi uses models/uav): their sources shape its code too."""
+    import re
+
+    found: set[str] = set()
+    todo = [model]
+    while todo:
+        m = todo.pop()
+        for f in (paths.MODELS / m).rglob("*.py"):
+            for dep in re.findall(r"(?:from|import)\s+(?:models\.|\.\.)(\w+)", f.read_text()):
+                if dep != model and dep not in found and (paths.MODELS / dep).is_dir():
+                    found.add(dep)
+                    todo.append(dep)
+    return [paths.MODELS / d for d in sorted(found)]
 
 
 def input_hash(model: str) -> str:

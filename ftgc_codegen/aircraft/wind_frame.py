@@ -1,4 +1,5 @@
-"""Wind-frame variables of the seed's loops: attitude from (alpha, beta, mu, gamma, chi) and the rates of gamma, chi, mu.
+"""Wind-frame variables of the seed's loops: attitude from (alpha, beta, mu, gamma, chi) and the rates of
+gamma, chi, mu.
 
 The loops of seed §4.4.2 are written in wind-axis variables (mu, gamma, chi; Fig. 2.1: F_W = R1(mu) R2(gamma)
 R3(chi) F_O). Rather than the hand derivation of eq. A.24-A.26 (which has typos), their rates are obtained by the

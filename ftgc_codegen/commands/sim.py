@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 from pathlib import Path
 
@@ -25,6 +26,9 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("name", nargs="?", help="scenario name (omit with --list)")
     p.add_argument("--out", type=Path, help="output folder (default out/<name>)")
     p.add_argument("--duration", type=_positive, help="simulated seconds (default: the scenario's)")
+    p.add_argument("--damage", metavar="SPEC",
+                   help="damage string for scenarios that take one, e.g. 'elevator=0.5@5, thrust=0.8, "
+                        "rudder=stuck:2deg@3' (syntax: ftgc_codegen/aircraft/damage.py)")
     p.add_argument("--list", action="store_true", help="list scenarios")
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON document")
 
@@ -41,9 +45,16 @@ def run(args: argparse.Namespace) -> int:
         return 0
     s = get_scenario(args.name)
     duration = args.duration or s.duration_s
-    res = s.run(duration_s=duration)
+    params: dict = {"duration_s": duration}
+    if args.damage is not None:
+        # only scenarios whose run function has a damage argument can take one
+        if "damage" not in inspect.signature(s.run).parameters:
+            takes = [n for n in scenario_names() if "damage" in inspect.signature(get_scenario(n).run).parameters]
+            raise FtgcError(f"scenario '{s.name}' takes no --damage; scenarios that do: {', '.join(takes) or 'none'}")
+        params["damage"] = args.damage
+    res = s.run(**params)
     out = args.out or Path("out") / s.name
-    files = write_outputs(s, res, out, {"duration_s": duration})
+    files = write_outputs(s, res, out, params)
     if args.json:
         from ..scenarios.base import json_safe
 

@@ -171,7 +171,8 @@ def _fpa_doublet(duration_s: float = 40.0, amp_deg: float = 3.0) -> SimResult:
     metrics = {"gamma_rms_error_deg": _rms(e), "gamma_max_error_deg": float(np.abs(e).max()),
                "speed_max_deviation_mps": float(np.abs(r["Vt_mps"] - V0).max()),
                "riccati_fallbacks": int(r["fallbacks_total"][0])}
-    figs = [{"file": "gamma.png", "title": "B747 flight-path loop (seed Fig. 4.25)", "y": ["gamma_deg", "gamma_cmd_deg"],
+    figs = [{"file": "gamma.png", "title": "B747 flight-path loop (seed Fig. 4.25)",
+             "y": ["gamma_deg", "gamma_cmd_deg"],
              "ylabel": "gamma (deg)"},
             {"file": "alpha.png", "title": "B747 angle of attack", "y": ["alpha_deg", "alpha_cmd_deg"],
              "ylabel": "alpha (deg)"}]

@@ -27,7 +27,7 @@ extern "C" {
 #define B747_N_OUT 14
 #define B747_N_TEL 24
 #define B747_N_STAGES 4
-#define B747_SOURCE_HASH "c8b1076a4c3808c57d8e35a374463b9546608bacb47e01dd83d1c49822cf5c6d"
+#define B747_SOURCE_HASH "0a6c0774966d7b2bb7ba0b8680200c735c9e147ceb2782b495712aefed41a33c"
 
 /* loop "speed": augmented state [Vt], inputs [throttle] */
 typedef struct {

@@ -468,7 +468,8 @@ void b747_init(b747_ws *ws)
 int b747_step(b747_ws *ws, const double *in, double *out)
 {
     double *tel = out + 14;
-    int st, worst = FTGC_OK_COLD;
+    int st;
+    int worst = FTGC_OK_COLD;
     st = b747_speed_step(ws, in, tel + 0);
     if (st < worst) {
         worst = st;

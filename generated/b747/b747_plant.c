@@ -66,5 +66,5 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "c8b1076a4c3808c57d8e35a374463b9546608bacb47e01dd83d1c49822cf5c6d";
+    return "0a6c0774966d7b2bb7ba0b8680200c735c9e147ceb2782b495712aefed41a33c";
 }

@@ -24,7 +24,7 @@ extern "C" {
 #define REF_BLEND_N_OUT 2
 #define REF_BLEND_N_TEL 6
 #define REF_BLEND_N_STAGES 1
-#define REF_BLEND_SOURCE_HASH "e0fb1181b4d3c631093f06ceedebdbc609727d136c0f3e2ea9b25bbfcec952f3"
+#define REF_BLEND_SOURCE_HASH "668e85ce434ee61b35a90e6fff42c53c8de4cad1447ddc79745003042ab9b747"
 
 /* loop "coupled": augmented state [x1, x2, x3], inputs [u1, u2] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u1, u2
 """
 
 MODEL = "ref_blend"
-SOURCE_HASH = "e0fb1181b4d3c631093f06ceedebdbc609727d136c0f3e2ea9b25bbfcec952f3"
+SOURCE_HASH = "668e85ce434ee61b35a90e6fff42c53c8de4cad1447ddc79745003042ab9b747"
 DT = 0.01
 INPUTS = ['x1', 'x2', 'x3']
 OUTPUTS = ['u1', 'u2']

@@ -128,7 +128,8 @@ void ref_blend_init(ref_blend_ws *ws)
 int ref_blend_step(ref_blend_ws *ws, const double *in, double *out)
 {
     double *tel = out + 2;
-    int st, worst = FTGC_OK_COLD;
+    int st;
+    int worst = FTGC_OK_COLD;
     st = ref_blend_coupled_step(ws, in, tel + 0);
     if (st < worst) {
         worst = st;

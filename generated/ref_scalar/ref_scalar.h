@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SCALAR_N_OUT 1
 #define REF_SCALAR_N_TEL 6
 #define REF_SCALAR_N_STAGES 1
-#define REF_SCALAR_SOURCE_HASH "c8faa40228a445b36520403000e87938d5906cba7dbeb8bc01e11a8d71b19164"
+#define REF_SCALAR_SOURCE_HASH "3d8174ec9b264fef86018153aa3ab92f2d3c0069d1c90336ae4c4b0f87ffd0ab"
 
 /* loop "cubic": augmented state [x], inputs [u] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_scalar"
-SOURCE_HASH = "c8faa40228a445b36520403000e87938d5906cba7dbeb8bc01e11a8d71b19164"
+SOURCE_HASH = "3d8174ec9b264fef86018153aa3ab92f2d3c0069d1c90336ae4c4b0f87ffd0ab"
 DT = 0.001
 INPUTS = ['x']
 OUTPUTS = ['u']

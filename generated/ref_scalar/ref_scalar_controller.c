@@ -128,7 +128,8 @@ void ref_scalar_init(ref_scalar_ws *ws)
 int ref_scalar_step(ref_scalar_ws *ws, const double *in, double *out)
 {
     double *tel = out + 1;
-    int st, worst = FTGC_OK_COLD;
+    int st;
+    int worst = FTGC_OK_COLD;
     st = ref_scalar_cubic_step(ws, in, tel + 0);
     if (st < worst) {
         worst = st;

@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SERVO_N_OUT 1
 #define REF_SERVO_N_TEL 6
 #define REF_SERVO_N_STAGES 1
-#define REF_SERVO_SOURCE_HASH "9c77273fdff5c8a0cc57e72a091cc482fc0cddc5ef9a2b9f5c1c2018757e0d10"
+#define REF_SERVO_SOURCE_HASH "220b58912d82e970fe03fcecb01fb75d3fef9f2e629a43c2ac13be9884a66240"
 
 /* loop "pitch": augmented state [int_theta, theta, q, z], inputs [u] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_servo"
-SOURCE_HASH = "9c77273fdff5c8a0cc57e72a091cc482fc0cddc5ef9a2b9f5c1c2018757e0d10"
+SOURCE_HASH = "220b58912d82e970fe03fcecb01fb75d3fef9f2e629a43c2ac13be9884a66240"
 DT = 0.005
 INPUTS = ['theta', 'q', 'ref_theta', 'd']
 OUTPUTS = ['u']

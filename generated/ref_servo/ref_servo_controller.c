@@ -138,7 +138,8 @@ void ref_servo_init(ref_servo_ws *ws)
 int ref_servo_step(ref_servo_ws *ws, const double *in, double *out)
 {
     double *tel = out + 1;
-    int st, worst = FTGC_OK_COLD;
+    int st;
+    int worst = FTGC_OK_COLD;
     st = ref_servo_pitch_step(ws, in, tel + 0);
     if (st < worst) {
         worst = st;

@@ -1,0 +1,173 @@
+"""How a campaign calls a registered scenario: parameters -> (damage string, keyword arguments).
+
+Any scenario in ftgc_codegen.scenarios can be named. What it accepts is read from its run function's signature:
+``duration_s`` (every scenario), ``damage`` (a damage string, ftgc_codegen.aircraft.damage syntax), ``controller``
+(a controller variant, where the scenario offers several) and any other keyword argument (initial offsets, ...).
+Campaign parameters map onto those:
+
+  <damage keyword>      elevator, aileron, rudder, elevator_in, thrust, engine1, aero, ... (the aircraft's own list):
+                        the value goes into the damage string as ``keyword=value`` (engineN may be "out")
+  <surface>_stuck       stuck surface: a number (degrees), or "hold", "min", "max" -> ``surface=stuck:...``
+  onset_s               onset time [s] of every damage item made from parameters; <keyword>_onset_s for one item
+  <argument>            any other keyword argument of the scenario's run function, passed through as is
+
+Which aircraft a scenario flies (for the damage keywords) and which models it needs built come from the scenario's
+name (``b747-approach`` -> models/b747); a campaign file can say ``models = [...]`` where that guess is wrong.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import re
+from dataclasses import dataclass, field
+from typing import Any
+
+from .. import paths
+from ..errors import FtgcError
+
+RESERVED = ("duration_s", "damage", "controller")
+STUCK_WORDS = ("hold", "min", "max")
+
+
+class CampaignError(FtgcError):
+    """A campaign file or its runs are malformed (unknown scenario or parameter, bad ranges, ...)."""
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, bool):
+        return str(v).lower()
+    if isinstance(v, float):
+        return f"{v:.10g}"
+    return str(v)
+
+
+@dataclass
+class ScenarioAdapter:
+    """What one scenario accepts, and how a point of parameters becomes its call."""
+
+    name: str
+    description: str
+    default_duration_s: float
+    accepts_damage: bool
+    accepts_controller: bool
+    arguments: dict[str, Any]  # other keyword arguments -> their defaults
+    models: list[str]
+    damage_keywords: list[str] = field(default_factory=list)
+    surfaces: list[str] = field(default_factory=list)
+    aircraft: Any = field(default=None, repr=False)  # built once: validating 400 damage strings must not rebuild it
+
+    @classmethod
+    def for_scenario(cls, name: str, models: list[str] | None = None) -> ScenarioAdapter:
+        from ..scenarios import get_scenario, scenario_names
+
+        try:
+            s = get_scenario(name)
+        except FtgcError:
+            raise CampaignError(f"unknown scenario {name!r}; scenarios: {', '.join(scenario_names())}") from None
+        sig = inspect.signature(s.run)
+        var_kw = any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values())
+        args = {k: (None if p.default is p.empty else p.default) for k, p in sig.parameters.items()
+                if k not in RESERVED and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
+        found = [m for m in (models if models is not None else _guess_models(name))]
+        for m in found:
+            if not (paths.MODELS / m).is_dir():
+                raise CampaignError(f"scenario {name!r}: model {m!r} not found under models/")
+        ad = cls(name, s.description, float(s.duration_s), "damage" in sig.parameters or var_kw,
+                 "controller" in sig.parameters or var_kw, args, found)
+        if ad.accepts_damage:
+            ac = ad.aircraft = _aircraft(found)
+            if ac is not None:
+                from ..aircraft.damage import allowed_keywords
+
+                ad.damage_keywords = allowed_keywords(ac)
+                ad.surfaces = [i.name for i in ac.inputs if i.unit == "rad"]
+        return ad
+
+    def parameter_names(self) -> list[str]:
+        names = list(self.arguments)
+        if self.accepts_damage:
+            names += self.damage_keywords + [f"{s}_stuck" for s in self.surfaces] + ["onset_s"]
+            names += [f"{k}_onset_s" for k in self.damage_keywords + self.surfaces]
+        return names
+
+    def kind(self, param: str) -> str:
+        """'argument', 'damage', 'stuck', 'onset' or 'item_onset'; a one-line error for anything else."""
+        if param in self.arguments:
+            return "argument"
+        if self.accepts_damage:
+            if param in self.damage_keywords:
+                return "damage"
+            if param.endswith("_stuck") and param[:-6] in self.surfaces:
+                return "stuck"
+            if param == "onset_s":
+                return "onset"
+            if param.endswith("_onset_s") and param[:-8] in self.damage_keywords + self.surfaces:
+                return "item_onset"
+        if param in RESERVED:
+            raise CampaignError(f"parameter {param!r} is set by the campaign itself "
+                                f"({'[campaign] duration_s' if param == 'duration_s' else param + ' in [campaign]'})")
+        hint = ", ".join(self.parameter_names()) or "none (it takes only duration_s)"
+        raise CampaignError(f"unknown parameter {param!r} for scenario {self.name!r}; parameters: {hint}")
+
+    def call(self, point: dict[str, Any], base_damage: str = "") -> tuple[str, dict[str, Any]]:
+        """(damage string, keyword arguments) for one point of parameters (insertion order is kept)."""
+        items: list[str] = [base_damage] if base_damage else []
+        kwargs: dict[str, Any] = {}
+        onset = point.get("onset_s", 0.0)
+        for p, v in point.items():
+            k = self.kind(p)
+            if k == "argument":
+                kwargs[p] = v
+            elif k in ("damage", "stuck"):
+                key = p if k == "damage" else p[:-6]
+                t = point.get(f"{key}_onset_s", onset)
+                if k == "stuck":
+                    val = "stuck" if v == "hold" else (f"stuck:{v}" if v in STUCK_WORDS else f"stuck:{_fmt(v)}deg")
+                else:
+                    val = _fmt(v)
+                items.append(f"{key}={val}" + (f"@{_fmt(float(t))}" if float(t) != 0.0 else ""))
+        return ", ".join(items), kwargs
+
+    def validate_damage(self, damage: str) -> None:
+        if not damage:
+            return
+        from ..aircraft.damage import Damage
+
+        Damage.parse(damage, self.aircraft)  # DamageSpecError (one line) names the bad item
+
+    def sim_command(self, damage: str, kwargs: dict[str, Any], duration_s: float, controller: str | None) -> str | None:
+        """The `ftgc-gen sim` line that reruns this call alone, where sim can express it."""
+        if kwargs or controller is not None:
+            return None
+        cmd = f"ftgc-gen sim {self.name} --duration {_fmt(duration_s)}"
+        return cmd + (f" --damage '{damage}'" if damage else "")
+
+
+def _guess_models(scenario: str) -> list[str]:
+    """models/<m> whose name (- for _) starts the scenario name: b747-approach -> b747, ref-servo-step -> ref_servo."""
+    out = []
+    for d in sorted(paths.MODELS.iterdir()) if paths.MODELS.is_dir() else []:
+        if d.is_dir() and (d / "model.py").exists():
+            stem = d.name.replace("_", "-")
+            if scenario == stem or scenario.startswith(stem + "-"):
+                out.append(d.name)
+    # the longest match is the model (ref_servo over a hypothetical ref); keep only it
+    return sorted(out, key=len)[-1:] if out else []
+
+
+def _aircraft(models: list[str]) -> Any:
+    for m in models:
+        try:
+            mod = importlib.import_module(f"models.{m}.aircraft")
+        except ModuleNotFoundError:
+            continue
+        if hasattr(mod, "make_aircraft"):
+            return mod.make_aircraft()
+    return None
+
+
+def check_name(text: str, what: str) -> str:
+    if not isinstance(text, str) or not re.fullmatch(r"[A-Za-z][A-Za-z0-9_.-]*", text):
+        raise CampaignError(f"{what} must be a name of letters, digits, '_', '-' or '.', got {text!r}")
+    return text

@@ -1,0 +1,52 @@
+"""What a Dask worker runs for one campaign run: the scenario call, timed, with every failure caught as a row.
+
+Workers only load the generated libraries (the client built them before submitting), so parallel workers never
+compile into the same build folder at once.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import socket
+import time
+from typing import Any
+
+import numpy as np
+
+
+def scalar_metrics(metrics: dict[str, Any]) -> dict[str, Any]:
+    """Keep the metrics a table column can hold (numbers, booleans, strings); numpy scalars become Python ones."""
+    out: dict[str, Any] = {}
+    for k, v in metrics.items():
+        if isinstance(v, np.generic):
+            v = v.item()
+        if isinstance(v, bool) or isinstance(v, (int, float, str)):
+            out[k] = v
+    out.pop("damage", None)  # the run's own damage column says it already
+    return out
+
+
+def execute(run: dict[str, Any]) -> dict[str, Any]:
+    """Run one campaign run and return its row; exceptions and non-finite results become an error row."""
+    t0 = time.perf_counter()
+    row: dict[str, Any] = {"key": run["key"], "index": run["index"], "error": "", "metrics": {},
+                           "worker": f"{socket.gethostname()}:{os.getpid()}"}
+    try:
+        from ..scenarios import get_scenario
+
+        s = get_scenario(run["scenario"])
+        kw = dict(run["kwargs"], duration_s=run["duration_s"])
+        if run["accepts_damage"]:
+            kw["damage"] = run["damage"]
+        res = s.run(**kw)
+        metrics = scalar_metrics(res.metrics)
+        bad = sorted(k for k, v in metrics.items() if isinstance(v, float) and math.isinf(v))
+        row["metrics"] = metrics
+        if bad:
+            row["error"] = f"non-finite metric(s): {', '.join(bad)}"
+    except Exception as exc:  # a run's failure is a result of the campaign, never the end of it
+        msg = str(exc).splitlines()[0] if str(exc) else ""
+        row["error"] = f"{type(exc).__name__}: {msg}"[:500]
+    row["wall_s"] = time.perf_counter() - t0
+    return row

@@ -1,0 +1,74 @@
+"""ftgc-gen campaign FILE: run a damage campaign on Dask and write results.parquet, maps and report.md."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from ..errors import FtgcError
+
+HELP = ("run a damage campaign (TOML) on Dask: results.parquet (restartable), survivability maps, histograms and "
+        "worst cases in report.md")
+
+
+def _count(v: str) -> int:
+    try:
+        n = int(v)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got '{v}'") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
+    return n
+
+
+def configure(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", type=Path, help="campaign file (TOML; see docs/campaigns.md and campaigns/)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="an existing Dask scheduler (e.g. tcp://127.0.0.1:8786); default: a LocalCluster")
+    p.add_argument("--workers", type=_count, default=2, help="LocalCluster worker processes, 1 thread each (default 2)")
+    p.add_argument("--out", type=Path, help="output folder (default out/campaigns/<name>)")
+    p.add_argument("--limit", type=_count, help="run at most N runs not yet in the results, then stop")
+    p.add_argument("--list", action="store_true", help="list the runs (index, key, parameters) and exit")
+    p.add_argument("--rerun", metavar="KEY", help="fly one run alone in this process and write its time series")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON document")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..campaign import load_campaign, rerun, run_campaign
+
+    c = load_campaign(args.file)
+    if args.scheduler and args.workers != 2:
+        raise FtgcError("--workers sizes the LocalCluster; with --scheduler the scheduler's workers are used")
+    if args.list:
+        for r in c.runs:
+            ps = ", ".join(f"{k}={v}" for k, v in r.params.items())
+            print(f"{r.index:5d} {r.key} {r.controller} {ps}")
+        return 0
+    if args.rerun:
+        r, res, out = rerun(c, args.rerun, args.out)
+        from ..campaign.runner import outcome
+        from ..campaign.worker import scalar_metrics
+
+        oc, err = outcome(c.success, "", scalar_metrics(res.metrics))
+        if args.json:
+            print(json.dumps({"key": r.key, "outcome": oc, "error": err, "out": str(out),
+                              "metrics": scalar_metrics(res.metrics)}, indent=2))
+        else:
+            print(f"{c.name} run {r.index} ({r.key}, {r.controller}): {oc}{': ' + err if err else ''}; wrote {out}")
+        return 0
+    out = args.out or Path("out") / "campaigns" / c.name
+    s = run_campaign(c, out, scheduler=args.scheduler, workers=args.workers, limit=args.limit,
+                     progress=not args.no_progress)
+    if args.json:
+        print(json.dumps(s.to_json(), indent=2))
+        return 0
+    print(f"{c.name}: {s.total} runs; {s.skipped} already done, {s.executed} run now in {s.wall_s:.1f} s "
+          f"({s.runs_per_minute:.1f} runs/min on {s.workers} workers), {s.remaining} left")
+    for lab, d in s.counts.items():
+        n = sum(d.values())
+        print(f"  {lab}: {d['success']}/{n} success, {d['failure']} failure, {d['error']} error")
+    if s.report:
+        print(f"wrote {out / 'results.parquet'}, {s.report}")
+    return 0
