@@ -184,7 +184,8 @@ def _uav_tlu_sdre(m: dict) -> tuple[bool | None, str]:
 @claim("uav-thrust-loss-uncertain", "the DI baseline fails to land (the seed's Fig. 4.18)",
        if_not="our DI is an NDI with an integral outer loop on gamma and an exact inversion of the nominal model; "
               "a 20 % error on all coefficients scales the pitch-moment inversion by 1/0.8, which that loop "
-              "tolerates. The seed's DI design is not given (refs 53-54), so its failure is not reproducible with this baseline.")
+              "tolerates. The seed's DI design is not given (refs 53-54), so its failure is not reproducible with "
+              "this baseline.")
 def _uav_tlu_di(m: dict) -> tuple[bool | None, str]:
     return not m["landed_di"], (f"DI landed {m['landed_di']} at t = {m['end_time_s_di']:.1f} s, distance error max "
                                 f"{m['distance_error_max_after_capture_m_di']:.2f} m")
