@@ -26,6 +26,32 @@ class NonFiniteState(FtgcError):
     """The simulation produced a non-finite state or control."""
 
 
+def flight_path_series(X: np.ndarray) -> np.ndarray:
+    """gamma, chi, mu for every row of X (N x 12) in one CasADi call."""
+    import casadi as ca
+
+    from ..aircraft.rigid_body import flight_path_angles
+
+    xs = ca.SX.sym("x", 12)
+    F = ca.Function("fpa", [xs], [ca.vertcat(*flight_path_angles(xs))]).map(X.shape[0])
+    return np.array(F(X.T)).T
+
+
+class DamageSchedule:
+    """Damage.params(t) is piecewise constant between onsets: evaluate it once per interval."""
+
+    def __init__(self, dmg: Damage, ac) -> None:
+        self.dmg, self.ac = dmg, ac
+        self.onsets = sorted(set(dmg.onset_times))
+        self._cache: dict[int, np.ndarray] = {}
+
+    def params(self, t: float) -> np.ndarray:
+        k = int(np.searchsorted(self.onsets, t, side="right"))
+        if k not in self._cache:
+            self._cache[k] = self.dmg.params(t, self.ac)
+        return self._cache[k]
+
+
 def _doublet(t: float, t0: float, amp: float, width: float) -> float:
     if t0 <= t < t0 + width:
         return amp
@@ -46,6 +72,7 @@ def fly(duration_s: float, commands: Callable[[float, dict], None], damage: str 
     plant = load_plant("b747")
     dmg = Damage.parse(damage, ac)
     dmg.reset()
+    sched = DamageSchedule(dmg, ac)
     dt = ctrl.dt
     idx = {n: k for k, n in enumerate(INPUTS)}
     inp = ctrl.buffer_in
@@ -81,14 +108,12 @@ def fly(duration_s: float, commands: Callable[[float, dict], None], damage: str 
         out = ctrl.outputs
         u_cmd = out[:4]
         u = dmg.effective_u(t, u_cmd, ac)
-        tel = ctrl.telemetry
+        tel = ctrl._out[len(out_names):]  # telemetry: 6 values per loop (speed, path, outer, inner)
         rows[k, 0] = t
         rows[k, 1:13] = x
         rows[k, 13:17] = u
         rows[k, 17:17 + len(out_names)] = out
-        rows[k, -5:] = [ctrl.status, sum(tel[f"{lp}.fallbacks"] for lp in ("speed", "path", "outer", "inner")),
-                        sum(tel[f"{lp}.saturated"] > 0 for lp in ("inner",)), tel["inner.iterations"],
-                        tel["path.iterations"]]
+        rows[k, -5:] = [ctrl.status, tel[3] + tel[9] + tel[15] + tel[21], float(tel[22] > 0), tel[19], tel[7]]
         if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u))):
             raise NonFiniteState(f"b747 closed loop: non-finite state or control at t = {t:.2f} s "
                                  f"(state {np.array2string(x, precision=3)}); the run is stopped")
@@ -96,7 +121,7 @@ def fly(duration_s: float, commands: Callable[[float, dict], None], damage: str 
             k_end = k
             break
         if k < n:
-            x = plant.step(x, u, dmg.params(t, ac), dt, SUBSTEPS).copy()
+            x = plant.step(x, u, sched.params(t), dt, SUBSTEPS).copy()
             if plant.status < 0:
                 raise NonFiniteState(f"b747 plant: non-finite state at t = {t:.2f} s; the run is stopped")
     rows = rows[: k_end + 1]
@@ -161,9 +186,7 @@ def _fpa_doublet(duration_s: float = 40.0, amp_deg: float = 3.0) -> SimResult:
         c["gamma_cmd"] = _doublet(t, 5.0, amp_deg * DEG, 10.0)
 
     r = fly(duration_s, cmds)
-    from ..aircraft.rigid_body import flight_path_angles
-
-    g = np.array([float(flight_path_angles(r_)[0]) for r_ in np.column_stack([r[k] for k in list(r)[1:13]])])
+    g = flight_path_series(np.column_stack([r[k] for k in list(r)[1:13]]))[:, 0]
     series = {"t_s": r["t_s"], "gamma_deg": np.degrees(g), "gamma_cmd_deg": np.degrees(r["ctrl_gamma_cmd_out"]),
               "alpha_deg": np.degrees(r["alpha_rad"]), "alpha_cmd_deg": np.degrees(r["ctrl_alpha_cmd"]),
               "Vt_mps": r["Vt_mps"], "throttle": r["throttle"], "elevator_deg": np.degrees(r["elevator_rad"])}
@@ -194,11 +217,9 @@ def _approach(duration_s: float = 300.0, damage: str = APPROACH_DAMAGE) -> SimRe
     """Seed Fig. 4.26-4.30: from 3000 m down a -4 deg glide slope with an exponential flare (30 m, tau 3.5 s:
     the reference touches down at 1.9 m/s), actuator damage and 20 % thrust loss from t = 0, ZEM guidance
     commanding V, gamma, chi; the run ends at touchdown (h = 0)."""
-    from ..aircraft.rigid_body import flight_path_angles
-
     r = fly(duration_s, lambda t, c: None, damage=damage, guidance=APPROACH, stop=lambda t, x: x[11] <= 0.0)
     X = np.column_stack([r[k] for k in list(r)[1:13]])
-    fpa = np.array([[float(v) for v in flight_path_angles(row)] for row in X])
+    fpa = flight_path_series(X)
     t = r["t_s"]
     series = {"t_s": t, "gamma_deg": np.degrees(fpa[:, 0]), "gamma_cmd_deg": np.degrees(r["ctrl_gamma_cmd_out"]),
               "Vt_mps": r["Vt_mps"], "V_cmd_mps": r["ctrl_V_cmd_out"], "throttle": r["throttle"],
