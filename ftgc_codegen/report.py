@@ -189,3 +189,29 @@ def _uav_tlu_sdre(m: dict) -> tuple[bool | None, str]:
 def _uav_tlu_di(m: dict) -> tuple[bool | None, str]:
     return not m["landed_di"], (f"DI landed {m['landed_di']} at t = {m['end_time_s_di']:.1f} s, distance error max "
                                 f"{m['distance_error_max_after_capture_m_di']:.2f} m")
+
+
+# ---------------------------------------------------------------- GTM (seed Ch. 5)
+@claim("gtm-trim", "trim at alpha = 3 deg, gamma = 0 beside Table 5.1 (elevator 2.66 deg, 93 kt TAS)",
+       if_not="model data: NASA's own 800 ft trim locus puts alpha = 3 deg at ~97 kt EAS (our locus matches NASA's "
+              "plot within 0.11 deg); the seed states neither altitude, weight nor CG for Table 5.1.")
+def _gtm_trim(m: dict) -> tuple[bool | None, str]:
+    de, v = m["trim_elevator_deg"], m["trim_tas_kt"]
+    return abs(de - 2.66) <= 0.4 and abs(v - 93.0) <= 0.06 * 93.0, (
+        f"ours: elevator {de:.2f} deg, {v:.1f} kt TAS; hold: alpha deviation {m['alpha_max_deviation_deg']:.2g} deg")
+
+
+@claim("gtm-stabilize", "after losing the left stabilizer at 10 s, SDRE and SDRE+MRAC both hold alpha within 0.5 deg "
+       "of trim from 10 s after the damage on (Fig. 5.4)")
+def _gtm_stab(m: dict) -> tuple[bool | None, str]:
+    s, a = m["sdre_alpha_max_dev_from_10s_after_deg"], m["mrac_alpha_max_dev_from_10s_after_deg"]
+    return s <= 0.5 and a <= 0.5, (f"max deviation from 20 s: SDRE {s:.3f} deg, SDRE+MRAC {a:.3f} deg; largest dip "
+                                   f"after the damage: SDRE {m['sdre_alpha_max_dev_after_damage_deg']:.2f} deg, "
+                                   f"SDRE+MRAC {m['mrac_alpha_max_dev_after_damage_deg']:.2f} deg")
+
+
+@claim("gtm-aoa-doublet", "SDRE+MRAC tracks the undamaged reference response better than the baseline SDRE "
+       "(alpha error RMS lower, Fig. 5.10)")
+def _gtm_doublet(m: dict) -> tuple[bool | None, str]:
+    s, a = m["sdre_alpha_rms_vs_reference_deg"], m["mrac_alpha_rms_vs_reference_deg"]
+    return a < s, f"RMS vs the undamaged response: SDRE {s:.3f} deg, SDRE+MRAC {a:.3f} deg (ratio {a / s:.2f})"

@@ -22,8 +22,17 @@ def _sim(name: str, out: Path, *extra: str) -> dict:
     return json.loads(p.stdout)
 
 
+def _gtm_data_missing() -> str | None:
+    from models.gtm.data import find_path
+
+    return None if find_path() is not None else ("NASA's GTM database not found: set FTGC_GTM_DATA to "
+                                                  "T2_polynomial_aerodatabase.mat (github.com/nasa/GTM_DesignSim)")
+
+
 @pytest.mark.parametrize("name", scenario_names())
 def test_scenario_writes_timeseries_plots_and_metrics(name, tmp_path):
+    if name.startswith("gtm-") and _gtm_data_missing():
+        pytest.skip(_gtm_data_missing())
     doc = _sim(name, tmp_path, "--duration", str(SHORT.get(name, 5.0)))
     assert (tmp_path / "timeseries.csv").stat().st_size > 0
     assert json.loads((tmp_path / "metrics.json").read_text()) == doc["metrics"]
