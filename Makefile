@@ -50,8 +50,7 @@ clean:
 
 # On demand: 1 000 000 Riccati cases and 1 000 000 steps of every generated controller (counts are printed).
 fuzz: setup
-	$(BIN)/python -m ftgc_codegen.fuzz riccati --cases 1000000
-	$(BIN)/python -m ftgc_codegen.fuzz controller --steps 1000000
+	$(BIN)/python -m ftgc_codegen.fuzz all --cases 1000000 --steps 1000000
 
 # CI: all generated C and the harnesses with -Werror, then every generated controller and the Riccati
 # harness built with -fsanitize=address,undefined -fno-omit-frame-pointer -g and run; must be clean.

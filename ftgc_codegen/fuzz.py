@@ -332,7 +332,9 @@ def _print_controller(doc: dict) -> None:
     print(f"{doc['model']}: {doc.get('steps')} controller steps ({doc.get('adversarial_steps', '?')} adversarial, "
           f"{doc.get('nonfinite_steps', '?')} with NaN/Inf) in {doc['seconds']:.1f} s"
           f"{' under ASan+UBSan' if doc['sanitized'] else ''}: "
-          + ("ok" if doc["ok"] else "FAILED " + json.dumps({k: doc.get(k) for k in (*CONTROLLER_BAD, 'returncode')}))
+          + ("ok" if doc["ok"] else
+             f"safe, but {doc['nonfinite_not_flagged']} NaN/Inf steps returned a non-negative status" if doc["safe"]
+             else "FAILED " + json.dumps({k: doc.get(k) for k in (*CONTROLLER_BAD, "returncode")}))
           + f"; recovered after every burst within {doc.get('max_recovery_steps', '?')} steps"
           + (f" except {doc['no_recovery']} times" if doc.get("no_recovery") else ""))
     if doc.get("error"):
@@ -356,6 +358,9 @@ def main(argv: list[str] | None = None) -> int:
     s = sub.add_parser("sanitize", help="ASan + UBSan: every generated controller and the Riccati harness")
     s.add_argument("--cases", type=int, default=20_000)
     s.add_argument("--steps", type=int, default=20_000)
+    a = sub.add_parser("all", help="riccati, then controller (both run; exit 1 if either found something)")
+    a.add_argument("--cases", type=int, default=1_000_000)
+    a.add_argument("--steps", type=int, default=1_000_000)
     sub.add_parser("werror", help="compile all generated C and the harnesses with -Werror")
     args = ap.parse_args(argv)
 
@@ -368,15 +373,21 @@ def main(argv: list[str] | None = None) -> int:
         for d in docs:
             _print_controller(d)
         return 0 if all(d["ok"] for d in docs) else 1
+    if args.cmd == "all":
+        t0 = time.perf_counter()
+        run = run_riccati(args.cases)
+        _print_riccati(run, False)
+        docs = [run_controller(m, args.steps) for m in generated_models()]
+        for d in docs:
+            _print_controller(d)
+        print(f"fuzz: {time.perf_counter() - t0:.0f} s in all")
+        return 0 if run.ok and all(d["ok"] for d in docs) else 1
     if args.cmd == "sanitize":
         ok = True
         for m in generated_models():
             d = run_controller(m, args.steps, sanitize=True)
             _print_controller(d)
             ok &= d["safe"]  # sanitizer reports, crashes, NaN outputs; the status contract is `make fuzz`'s
-            if d["safe"] and not d["ok"]:
-                print(f"  WARNING {m}: {d['nonfinite_not_flagged']} steps with a NaN/Inf input returned a "
-                      "non-negative status (outputs stayed finite)")
         run = run_riccati(args.cases, sanitize=True)
         print(run.summary() + " under ASan+UBSan")
         ok &= run.ok

@@ -73,6 +73,9 @@ class GeneratedController:
 
     def step(self, inputs) -> np.ndarray:
         """One control step. Returns a view of the outputs (copy it if you keep it across steps)."""
+        if len(inputs) != self.n_in:
+            raise FtgcError(f"controller {self.model} takes {self.n_in} inputs ({', '.join(self.input_names)}), "
+                            f"got {len(inputs)}")
         self._in[:] = inputs
         self.status = self._step(*self._args)
         return self._out[: self.n_out]

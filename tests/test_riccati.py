@@ -47,6 +47,22 @@ def random_system(rng, n, m, bad=False):
     return A, B, (Q + Q.T) / 2, (R + R.T) / 2
 
 
+def _exact_residual(A, B, Q, R, P) -> float:
+    """Relative CARE residual of P in 40-digit arithmetic (mpmath), the independent route for rare cases."""
+    import mpmath
+
+    mpmath.mp.dps = 40
+    Am, Bm, Qm, Rm, Pm = (mpmath.matrix(M.tolist()) for M in (A, B, Q, R, P))
+    PA = Pm * Am
+    PGP = Pm * Bm * mpmath.inverse(Rm) * Bm.T * Pm
+    res = PA + PA.T - PGP + Qm
+
+    def fro(M):
+        return mpmath.sqrt(sum(x**2 for x in M))
+
+    return float(fro(res) / (fro(Qm) + 2 * fro(PA) + fro(PGP)))
+
+
 # ------------------------------------------------------------------ 1. random systems vs scipy
 def test_random_systems_vs_scipy(lib):
     rng = np.random.default_rng(20240611)
@@ -63,10 +79,11 @@ def test_random_systems_vs_scipy(lib):
         status = s.care(A, B, Q, R, ws)
         n_cases += 1
         if status != 1:
-            # allowed only for problems beyond double precision (cond(P) > 1e12,
-            # where scipy's own residual is typically 1e-9..1e-5)
+            # allowed only for problems beyond double precision: cond(P) > 1e12, or scipy's own solution misses
+            # the tolerance when its residual is evaluated exactly (the solver checks the returned P's residual
+            # in long double, so it rejects what no double-precision solver can deliver)
             Ps = sl.solve_continuous_are(A, B, Q, R)
-            if np.linalg.cond(Ps) > 1e12 and status < 0:
+            if (np.linalg.cond(Ps) > 1e12 or _exact_residual(A, B, Q, R, Ps) > TOL) and status < 0:
                 n_extreme_rejected += 1
                 assert ws.valid == 0 and np.all(ws.K == 0) and np.all(np.isfinite(ws.P))
             else:

@@ -27,7 +27,7 @@ extern "C" {
 #define B747_N_OUT 14
 #define B747_N_TEL 24
 #define B747_N_STAGES 4
-#define B747_SOURCE_HASH "0a6c0774966d7b2bb7ba0b8680200c735c9e147ceb2782b495712aefed41a33c"
+#define B747_SOURCE_HASH "bf4b66337628d3d31c2f77bce1d70d111694bf6bfff1550ad74925ea8e4e565d"
 
 /* loop "speed": augmented state [Vt], inputs [throttle] */
 typedef struct {
@@ -81,6 +81,7 @@ typedef struct {
     double stage_u[9];   /* outputs of all loops, in stage order (inputs to later stages) */
     double stage_K[53];   /* last valid gains of all loops (each m x n_aug, column-major) */
     double xc[1], xc_dot[1];   /* controller states */
+    double last_out[14];   /* outputs of the last good step (held on non-finite inputs) */
     double dt;
     long steps;
     /* CasADi work arrays (sizes from the generated functions) */

@@ -470,6 +470,27 @@ int b747_step(b747_ws *ws, const double *in, double *out)
     double *tel = out + 14;
     int st;
     int worst = FTGC_OK_COLD;
+    if (!finite_vec(in, 49)) {
+        /* a non-finite input anywhere: hold every output of the last good step, count a fallback per loop */
+        memcpy(out, ws->last_out, sizeof(double) * 14);
+        ws->s0.care.fallbacks += 1;
+        ws->s0.status = FTGC_ERR_NONFINITE;
+        tel[0] = (double)FTGC_ERR_NONFINITE;
+        tel[3] = (double)ws->s0.care.fallbacks;
+        ws->s1.care.fallbacks += 1;
+        ws->s1.status = FTGC_ERR_NONFINITE;
+        tel[6] = (double)FTGC_ERR_NONFINITE;
+        tel[9] = (double)ws->s1.care.fallbacks;
+        ws->s2.care.fallbacks += 1;
+        ws->s2.status = FTGC_ERR_NONFINITE;
+        tel[12] = (double)FTGC_ERR_NONFINITE;
+        tel[15] = (double)ws->s2.care.fallbacks;
+        ws->s3.care.fallbacks += 1;
+        ws->s3.status = FTGC_ERR_NONFINITE;
+        tel[18] = (double)FTGC_ERR_NONFINITE;
+        tel[21] = (double)ws->s3.care.fallbacks;
+        return FTGC_ERR_NONFINITE;
+    }
     st = b747_speed_step(ws, in, tel + 0);
     if (st < worst) {
         worst = st;
@@ -497,6 +518,9 @@ int b747_step(b747_ws *ws, const double *in, double *out)
         worst = FTGC_ERR_NONFINITE;
     }
 
+    if (worst >= 0) {
+        memcpy(ws->last_out, out, sizeof(double) * 14);
+    }
     ws->steps += 1;
     return worst == FTGC_OK_COLD ? FTGC_OK : worst;
 }

@@ -66,5 +66,5 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "0a6c0774966d7b2bb7ba0b8680200c735c9e147ceb2782b495712aefed41a33c";
+    return "bf4b66337628d3d31c2f77bce1d70d111694bf6bfff1550ad74925ea8e4e565d";
 }

@@ -306,6 +306,77 @@ static double care_res(ws_t *w, const double *A, const double *B, const double *
     return num / den;
 }
 
+/* The acceptance residual, in long double with R itself (not its double Cholesky factor): when R or P is
+ * ill-conditioned the double residual above can read 1e-11 while the true one is 1e-6 (found by the fuzz
+ * harness, tests/c/fuzz_riccati.c); this one is the residual of the P that is returned. */
+static double care_res_exact(const double *A, const double *B, const double *Q, const double *R, const double *P)
+{
+    long double PA[N * N], PB[N * M], L[M * M], Y[M * N], num = 0.0L, q2 = 0.0L, pa2 = 0.0L, g2 = 0.0L;
+    int i, j, k;
+    for (j = 0; j < N; j++)
+        for (i = 0; i < N; i++) {
+            long double t = 0.0L;
+            for (k = 0; k < N; k++)
+                t += (long double)P[i + k * N] * A[k + j * N];
+            PA[i + j * N] = t;
+        }
+    for (j = 0; j < M; j++)
+        for (i = 0; i < N; i++) {
+            long double t = 0.0L;
+            for (k = 0; k < N; k++)
+                t += (long double)P[i + k * N] * B[k + j * N];
+            PB[i + j * N] = t;
+        }
+    /* R = L L^T */
+    for (j = 0; j < M; j++) {
+        long double d = R[j + j * M];
+        for (k = 0; k < j; k++)
+            d -= L[j + k * M] * L[j + k * M];
+        if (!(d > 0.0L))
+            return HUGE_VAL;
+        L[j + j * M] = sqrtl(d);
+        for (i = j + 1; i < M; i++) {
+            long double t = R[i + j * M];
+            for (k = 0; k < j; k++)
+                t -= L[i + k * M] * L[j + k * M];
+            L[i + j * M] = t / L[j + j * M];
+        }
+    }
+    /* Y = R^-1 (PB)^T by forward and back substitution, column by column */
+    for (j = 0; j < N; j++) {
+        for (i = 0; i < M; i++) {
+            long double t = PB[j + i * N];
+            for (k = 0; k < i; k++)
+                t -= L[i + k * M] * Y[k + j * M];
+            Y[i + j * M] = t / L[i + i * M];
+        }
+        for (i = M - 1; i >= 0; i--) {
+            long double t = Y[i + j * M];
+            for (k = i + 1; k < M; k++)
+                t -= L[k + i * M] * Y[k + j * M];
+            Y[i + j * M] = t / L[i + i * M];
+        }
+    }
+    for (j = 0; j < N; j++)
+        for (i = 0; i < N; i++) {
+            long double g = 0.0L, r;
+            for (k = 0; k < M; k++)
+                g += PB[i + k * N] * Y[k + j * M];
+            r = PA[i + j * N] + PA[j + i * N] - g + Q[i + j * N];
+            num += r * r;
+            q2 += (long double)Q[i + j * N] * Q[i + j * N];
+            pa2 += PA[i + j * N] * PA[i + j * N];
+            g2 += g * g;
+        }
+    {
+        const long double den = sqrtl(q2) + 2.0L * sqrtl(pa2) + sqrtl(g2);
+        const double res = (double)(sqrtl(num) / den);
+        if (!isfinite(res) || !(den > 0.0L))
+            return (num == 0.0L) ? 0.0 : HUGE_VAL;
+        return res;
+    }
+}
+
 /* Lyapunov residual Rm = Ac^T X + X Ac + Qc of symmetric X; returns
  * ||Rm||_F / (||Qc||_F + 2 ||X Ac||_F).  Uses T1. */
 static double lyap_res(ws_t *w, const double *X)
@@ -722,6 +793,9 @@ static int finish(ws_t *w, const double *A, const double *B, const double *d, do
     if (!all_finite(w->Pt, N * N) || !all_finite(w->Kt, M * N))
         return FTGC_ERR_RESIDUAL;
     *res = care_res(w, A, B, w->Qo, w->Rc, w->Pt, w->Kn);
+    if (!(*res <= TOL))
+        return FTGC_ERR_RESIDUAL;
+    *res = care_res_exact(A, B, w->Qo, w->Ro, w->Pt);
     if (!(*res <= TOL))
         return FTGC_ERR_RESIDUAL;
     return FTGC_OK;

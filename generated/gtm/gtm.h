@@ -25,7 +25,7 @@ extern "C" {
 #define GTM_N_OUT 8
 #define GTM_N_TEL 12
 #define GTM_N_STAGES 2
-#define GTM_SOURCE_HASH "4cd675662fdb06d44ef8019d7db03ab5569ce4c05a041edd76f37093335dfde0"
+#define GTM_SOURCE_HASH "d01fc902aee55cb186d04028ecfa9b46bfb9d0d5f528d0dc73db08ac4c1987d3"
 
 /* loop "sp": augmented state [int_dalpha, dalpha, q, z], inputs [de] */
 typedef struct {
@@ -55,6 +55,7 @@ typedef struct {
     double stage_u[2];   /* outputs of all loops, in stage order (inputs to later stages) */
     double stage_K[8];   /* last valid gains of all loops (each m x n_aug, column-major) */
     double xc[8], xc_dot[8];   /* controller states: xr_alpha, xr_q, e_int, s_int, Kh_I, Kh_alpha, Kh_q, Kh_z */
+    double last_out[8];   /* outputs of the last good step (held on non-finite inputs) */
     double dt;
     long steps;
     /* CasADi work arrays (sizes from the generated functions) */

@@ -252,6 +252,19 @@ int gtm_step(gtm_ws *ws, const double *in, double *out)
     double *tel = out + 8;
     int st;
     int worst = FTGC_OK_COLD;
+    if (!finite_vec(in, 42)) {
+        /* a non-finite input anywhere: hold every output of the last good step, count a fallback per loop */
+        memcpy(out, ws->last_out, sizeof(double) * 8);
+        ws->s0.care.fallbacks += 1;
+        ws->s0.status = FTGC_ERR_NONFINITE;
+        tel[0] = (double)FTGC_ERR_NONFINITE;
+        tel[3] = (double)ws->s0.care.fallbacks;
+        ws->s1.care.fallbacks += 1;
+        ws->s1.status = FTGC_ERR_NONFINITE;
+        tel[6] = (double)FTGC_ERR_NONFINITE;
+        tel[9] = (double)ws->s1.care.fallbacks;
+        return FTGC_ERR_NONFINITE;
+    }
     st = gtm_sp_step(ws, in, tel + 0);
     if (st < worst) {
         worst = st;
@@ -281,6 +294,9 @@ int gtm_step(gtm_ws *ws, const double *in, double *out)
         worst = FTGC_ERR_NONFINITE;
     }
 
+    if (worst >= 0) {
+        memcpy(ws->last_out, out, sizeof(double) * 8);
+    }
     ws->steps += 1;
     return worst == FTGC_OK_COLD ? FTGC_OK : worst;
 }

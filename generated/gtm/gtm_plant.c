@@ -70,5 +70,5 @@ long gtm_plant_ws_size(void)
 
 const char *gtm_plant_source_hash(void)
 {
-    return "4cd675662fdb06d44ef8019d7db03ab5569ce4c05a041edd76f37093335dfde0";
+    return "d01fc902aee55cb186d04028ecfa9b46bfb9d0d5f528d0dc73db08ac4c1987d3";
 }

@@ -24,7 +24,7 @@ extern "C" {
 #define REF_BLEND_N_OUT 2
 #define REF_BLEND_N_TEL 6
 #define REF_BLEND_N_STAGES 1
-#define REF_BLEND_SOURCE_HASH "668e85ce434ee61b35a90e6fff42c53c8de4cad1447ddc79745003042ab9b747"
+#define REF_BLEND_SOURCE_HASH "073e1359024201d74752f205baab7397fcc6b35cdb8a12d27f1431cfbfdfadca"
 
 /* loop "coupled": augmented state [x1, x2, x3], inputs [u1, u2] */
 typedef struct {
@@ -42,6 +42,7 @@ typedef struct {
     double stage_u[2];   /* outputs of all loops, in stage order (inputs to later stages) */
     double stage_K[6];   /* last valid gains of all loops (each m x n_aug, column-major) */
     double xc[1], xc_dot[1];   /* controller states */
+    double last_out[2];   /* outputs of the last good step (held on non-finite inputs) */
     double dt;
     long steps;
     /* CasADi work arrays (sizes from the generated functions) */

@@ -9,7 +9,7 @@ Outputs : u1, u2
 """
 
 MODEL = "ref_blend"
-SOURCE_HASH = "668e85ce434ee61b35a90e6fff42c53c8de4cad1447ddc79745003042ab9b747"
+SOURCE_HASH = "073e1359024201d74752f205baab7397fcc6b35cdb8a12d27f1431cfbfdfadca"
 DT = 0.01
 INPUTS = ['x1', 'x2', 'x3']
 OUTPUTS = ['u1', 'u2']

@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SCALAR_N_OUT 1
 #define REF_SCALAR_N_TEL 6
 #define REF_SCALAR_N_STAGES 1
-#define REF_SCALAR_SOURCE_HASH "3d8174ec9b264fef86018153aa3ab92f2d3c0069d1c90336ae4c4b0f87ffd0ab"
+#define REF_SCALAR_SOURCE_HASH "72226f8d6510a1cba631b844776e23514e81a2db844dbb3f7ecda7bf2d125df1"
 
 /* loop "cubic": augmented state [x], inputs [u] */
 typedef struct {
@@ -42,6 +42,7 @@ typedef struct {
     double stage_u[1];   /* outputs of all loops, in stage order (inputs to later stages) */
     double stage_K[1];   /* last valid gains of all loops (each m x n_aug, column-major) */
     double xc[1], xc_dot[1];   /* controller states */
+    double last_out[1];   /* outputs of the last good step (held on non-finite inputs) */
     double dt;
     long steps;
     /* CasADi work arrays (sizes from the generated functions) */

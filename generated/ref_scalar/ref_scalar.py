@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_scalar"
-SOURCE_HASH = "3d8174ec9b264fef86018153aa3ab92f2d3c0069d1c90336ae4c4b0f87ffd0ab"
+SOURCE_HASH = "72226f8d6510a1cba631b844776e23514e81a2db844dbb3f7ecda7bf2d125df1"
 DT = 0.001
 INPUTS = ['x']
 OUTPUTS = ['u']

@@ -130,6 +130,15 @@ int ref_scalar_step(ref_scalar_ws *ws, const double *in, double *out)
     double *tel = out + 1;
     int st;
     int worst = FTGC_OK_COLD;
+    if (!finite_vec(in, 1)) {
+        /* a non-finite input anywhere: hold every output of the last good step, count a fallback per loop */
+        memcpy(out, ws->last_out, sizeof(double) * 1);
+        ws->s0.care.fallbacks += 1;
+        ws->s0.status = FTGC_ERR_NONFINITE;
+        tel[0] = (double)FTGC_ERR_NONFINITE;
+        tel[3] = (double)ws->s0.care.fallbacks;
+        return FTGC_ERR_NONFINITE;
+    }
     st = ref_scalar_cubic_step(ws, in, tel + 0);
     if (st < worst) {
         worst = st;
@@ -145,6 +154,9 @@ int ref_scalar_step(ref_scalar_ws *ws, const double *in, double *out)
         worst = FTGC_ERR_NONFINITE;
     }
 
+    if (worst >= 0) {
+        memcpy(ws->last_out, out, sizeof(double) * 1);
+    }
     ws->steps += 1;
     return worst == FTGC_OK_COLD ? FTGC_OK : worst;
 }

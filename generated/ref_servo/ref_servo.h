@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SERVO_N_OUT 1
 #define REF_SERVO_N_TEL 6
 #define REF_SERVO_N_STAGES 1
-#define REF_SERVO_SOURCE_HASH "220b58912d82e970fe03fcecb01fb75d3fef9f2e629a43c2ac13be9884a66240"
+#define REF_SERVO_SOURCE_HASH "1d2041c46d687fb0ea61d912f701be5e332a8aa96b4a0ce278a02da6657333dc"
 
 /* loop "pitch": augmented state [int_theta, theta, q, z], inputs [u] */
 typedef struct {
@@ -42,6 +42,7 @@ typedef struct {
     double stage_u[1];   /* outputs of all loops, in stage order (inputs to later stages) */
     double stage_K[4];   /* last valid gains of all loops (each m x n_aug, column-major) */
     double xc[1], xc_dot[1];   /* controller states */
+    double last_out[1];   /* outputs of the last good step (held on non-finite inputs) */
     double dt;
     long steps;
     /* CasADi work arrays (sizes from the generated functions) */

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_servo"
-SOURCE_HASH = "220b58912d82e970fe03fcecb01fb75d3fef9f2e629a43c2ac13be9884a66240"
+SOURCE_HASH = "1d2041c46d687fb0ea61d912f701be5e332a8aa96b4a0ce278a02da6657333dc"
 DT = 0.005
 INPUTS = ['theta', 'q', 'ref_theta', 'd']
 OUTPUTS = ['u']

@@ -24,7 +24,7 @@ extern "C" {
 #define UAV_N_OUT 6
 #define UAV_N_TEL 6
 #define UAV_N_STAGES 1
-#define UAV_SOURCE_HASH "fd7a54f647752b78db2114fbbdc673143a0cb95761772bf0b013a4335e2b18d0"
+#define UAV_SOURCE_HASH "30fccad3abcbec210420a0e6cc8568804b1a38b7151d68ab99e0b5205f8de4d2"
 
 /* loop "glide": augmented state [int_e_d, e_v, d_alpha, q, d_theta, e_d, z], inputs [d_throttle, d_elevator] */
 typedef struct {
@@ -42,6 +42,7 @@ typedef struct {
     double stage_u[2];   /* outputs of all loops, in stage order (inputs to later stages) */
     double stage_K[14];   /* last valid gains of all loops (each m x n_aug, column-major) */
     double xc[1], xc_dot[1];   /* controller states */
+    double last_out[6];   /* outputs of the last good step (held on non-finite inputs) */
     double dt;
     long steps;
     /* CasADi work arrays (sizes from the generated functions) */

@@ -9,7 +9,7 @@ Outputs : throttle, elevator, v_c, gamma_c, d_gamma, gamma_zem
 """
 
 MODEL = "uav"
-SOURCE_HASH = "fd7a54f647752b78db2114fbbdc673143a0cb95761772bf0b013a4335e2b18d0"
+SOURCE_HASH = "30fccad3abcbec210420a0e6cc8568804b1a38b7151d68ab99e0b5205f8de4d2"
 DT = 0.01
 INPUTS = ['Vt', 'alpha', 'beta', 'phi', 'theta', 'psi', 'p', 'q', 'r', 'xe', 'ye', 'h', 't', 'traj_x_gs', 'traj_h0', 'traj_gamma_deg', 'traj_h_flare', 'traj_tau_flare', 'traj_V', 'damaged_target']
 OUTPUTS = ['throttle', 'elevator', 'v_c', 'gamma_c', 'd_gamma', 'gamma_zem']

@@ -66,5 +66,5 @@ long uav_plant_ws_size(void)
 
 const char *uav_plant_source_hash(void)
 {
-    return "fd7a54f647752b78db2114fbbdc673143a0cb95761772bf0b013a4335e2b18d0";
+    return "30fccad3abcbec210420a0e6cc8568804b1a38b7151d68ab99e0b5205f8de4d2";
 }

@@ -23,12 +23,13 @@ extern "C" {
 #define UAV_NDI_N_OUT 6
 #define UAV_NDI_N_TEL 0
 #define UAV_NDI_N_STAGES 0
-#define UAV_NDI_SOURCE_HASH "4c78c09a00652c2b4a676dc770f40a5615f34ccafbc0a9e6ac95272522c8119a"
+#define UAV_NDI_SOURCE_HASH "e150be5997d90264155c46392fddb14b9fd04c2dee843b034f3a11e1768fbce9"
 
 typedef struct {
     double stage_u[1];   /* outputs of all loops, in stage order (inputs to later stages) */
     double stage_K[1];   /* last valid gains of all loops (each m x n_aug, column-major) */
     double xc[1], xc_dot[1];   /* controller states: int_e_gamma */
+    double last_out[6];   /* outputs of the last good step (held on non-finite inputs) */
     double dt;
     long steps;
     /* CasADi work arrays (sizes from the generated functions) */

@@ -9,7 +9,7 @@ Outputs : throttle, elevator, e_gamma, elevator_raw, nu_q, nu_v
 """
 
 MODEL = "uav_ndi"
-SOURCE_HASH = "4c78c09a00652c2b4a676dc770f40a5615f34ccafbc0a9e6ac95272522c8119a"
+SOURCE_HASH = "e150be5997d90264155c46392fddb14b9fd04c2dee843b034f3a11e1768fbce9"
 DT = 0.01
 INPUTS = ['Vt', 'alpha', 'beta', 'phi', 'theta', 'psi', 'p', 'q', 'r', 'xe', 'ye', 'h', 't', 'traj_x_gs', 'traj_h0', 'traj_gamma_deg', 'traj_h_flare', 'traj_tau_flare', 'traj_V', 'damaged_target']
 OUTPUTS = ['throttle', 'elevator', 'e_gamma', 'elevator_raw', 'nu_q', 'nu_v']

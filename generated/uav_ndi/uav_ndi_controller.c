@@ -30,6 +30,11 @@ void uav_ndi_init(uav_ndi_ws *ws)
 int uav_ndi_step(uav_ndi_ws *ws, const double *in, double *out)
 {
     int worst = FTGC_OK_COLD;
+    if (!finite_vec(in, 20)) {
+        /* a non-finite input anywhere: hold every output of the last good step, count a fallback per loop */
+        memcpy(out, ws->last_out, sizeof(double) * 6);
+        return FTGC_ERR_NONFINITE;
+    }
     /* controller outputs from the inputs and the loops' outputs */
     ws->arg[0] = in;
     ws->arg[1] = ws->stage_u;
@@ -51,6 +56,9 @@ int uav_ndi_step(uav_ndi_ws *ws, const double *in, double *out)
         worst = FTGC_ERR_NONFINITE;
     }
 
+    if (worst >= 0) {
+        memcpy(ws->last_out, out, sizeof(double) * 6);
+    }
     ws->steps += 1;
     return worst == FTGC_OK_COLD ? FTGC_OK : worst;
 }
