@@ -269,6 +269,7 @@ def check_loop(loop: Loop, symbolic: bool = True, seed: int = 0) -> list[Factori
     reports: list[FactorisationReport] = []
     alphas: dict[str, dict[str, float]] = {}
     for name in loop.factorisations:
-        rep = check_factorisation(loop, name, pts, alpha=alphas.get(name), symbolic=symbolic)
+        # the SymPy proof is for the default (which must be exact); the others are judged by their residual
+        rep = check_factorisation(loop, name, pts, alpha=alphas.get(name), symbolic=symbolic and name == loop.default)
         reports.append(rep)
     return reports
