@@ -40,7 +40,7 @@ check: setup
 	$(BIN)/ftgc-gen check
 
 bench: setup
-	$(BIN)/ftgc-gen bench --out out/bench
+	$(BIN)/ftgc-gen bench --out out/bench --readme README.md
 
 clean:
 	rm -rf build out

@@ -104,6 +104,7 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, help="write bench.json here")
     ap.add_argument("--json", action="store_true", help="print one JSON document instead of the table")
     ap.add_argument("--riccati-only", action="store_true", help="skip the controller, closed-loop and build figures")
+    ap.add_argument("--readme", type=Path, help="rewrite the measured-figures table of this README")
     args = ap.parse_args(argv)
 
     try:
@@ -167,7 +168,21 @@ def main(argv=None):
                 t0 = time.perf_counter()
                 s.care(A, B, Q, R, ws)
                 tp.append((time.perf_counter() - t0) * 1e6)
-            rows.append((label, n, m, "ctypes warm (per call)", *stats(tp), "incl. numpy/ctypes overhead"))
+            rows.append((label, n, m, "ctypes warm (per call)", *stats(tp), "harness: arrays converted per call"))
+            # per call from Python the way the runtime does it: preallocated buffers, pointers taken once
+            ws = s.new_ws()
+            s.care(As[0], B, Q, R, ws)
+            bufs = [np.zeros((n, n), order="F"), np.asfortranarray(B), np.asfortranarray(Q), np.asfortranarray(R)]
+            dp_ = ctypes.POINTER(ctypes.c_double)
+            ptrs = [b.ctypes.data_as(dp_) for b in bufs]
+            fstep, Abuf, wsp = s._step, bufs[0], ws.ptr
+            tq = []
+            for A in As[1:]:
+                t0 = time.perf_counter()
+                Abuf[:] = A
+                fstep(ptrs[0], ptrs[1], ptrs[2], ptrs[3], wsp)
+                tq.append((time.perf_counter() - t0) * 1e6)
+            rows.append((label, n, m, "Python warm (runtime style)", *stats(tq), "copy A + one foreign call"))
             # scipy
             tsc, dev = [], []
             ws = s.new_ws()
@@ -202,6 +217,8 @@ def main(argv=None):
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "bench.json").write_text(json.dumps(doc, indent=2) + "\n")
+    if args.readme:
+        _write_readme_table(args.readme, doc)
     if args.json:
         print(json.dumps(doc, indent=2))
         return doc
@@ -292,6 +309,37 @@ class _Timed:
 
     def __getattr__(self, name: str):
         return getattr(self._c, name)
+
+
+README_START, README_END = "<!-- bench:start -->", "<!-- bench:end -->"
+
+
+def _write_readme_table(readme: Path, doc: dict) -> None:
+    """Replace the table between the bench markers of the README with this run's medians."""
+    m = doc["machine"]
+    lines = [README_START, "", f"Measured by `make bench` on {m['cpu']}, {m['cores']} cores, load average "
+             f"{m['loadavg'][0]} (medians; min-max in bench.json):", "",
+             "| figure | n, m | median | target |", "|---|---|---|---|"]
+    targets = {("-O2", "C warm (per call)", 7): "<= 8 us", ("-O2", "Python warm (runtime style)", 7): "<= 12 us",
+               ("ratio", "scipy / C warm", 7): ">= 50x", ("ratio", "slycot / C warm", 7): ">= 5x",
+               ("b747", "controller step per call [us]", 0): "<= 60 us",
+               ("b747", "b747-approach wall [s]", 0): "<= 2 s", ("build", "all models from clean [s]", 0): "<= 120 s",
+               ("build", "no-op rebuild [s]", 0): "<= 2 s"}
+    for r in doc["rows"]:
+        if r["median"] is None or "loop mean" in r["what"] or r["build"] == "python":
+            continue
+        unit = {"x": "x", "s": " s", "us": " us"}[r["unit"]]
+        nm = f"{r['n']}, {r['m']}" if r["n"] else ""
+        t = targets.get((r["build"], r["what"], r["n"]), "")
+        lines.append(f"| {r['build']} {r['what']} | {nm} | {r['median']:.3g}{unit} | {t} |")
+    lines += ["", README_END]
+    text = readme.read_text()
+    if README_START in text and README_END in text:
+        a, b = text.index(README_START), text.index(README_END) + len(README_END)
+        text = text[:a] + "\n".join(lines) + text[b:]
+    else:
+        text = text.rstrip() + "\n\n" + "\n".join(lines) + "\n"
+    readme.write_text(text)
 
 
 def _unit(label: str, what: str) -> str:

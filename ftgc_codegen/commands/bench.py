@@ -15,6 +15,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, help="write bench.json into this folder")
     p.add_argument("--json", action="store_true", help="print one JSON document")
     p.add_argument("--riccati-only", action="store_true", help="only the Riccati figures (no builds, no closed loop)")
+    p.add_argument("--readme", type=Path, help="rewrite the measured-figures table in this README (make bench does)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -29,5 +30,7 @@ def run(args: argparse.Namespace) -> int:
         argv.append("--json")
     if args.riccati_only:
         argv.append("--riccati-only")
+    if args.readme:
+        argv += ["--readme", str(args.readme)]
     main(argv)
     return 0

@@ -27,7 +27,7 @@ extern "C" {
 #define B747_N_OUT 14
 #define B747_N_TEL 24
 #define B747_N_STAGES 4
-#define B747_SOURCE_HASH "bf4b66337628d3d31c2f77bce1d70d111694bf6bfff1550ad74925ea8e4e565d"
+#define B747_SOURCE_HASH "cc8ad92e2cbf34a462de10304d7142039e7730edaa243769011908702aa690d0"
 
 /* loop "speed": augmented state [Vt], inputs [throttle] */
 typedef struct {

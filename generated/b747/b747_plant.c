@@ -66,5 +66,5 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "bf4b66337628d3d31c2f77bce1d70d111694bf6bfff1550ad74925ea8e4e565d";
+    return "cc8ad92e2cbf34a462de10304d7142039e7730edaa243769011908702aa690d0";
 }

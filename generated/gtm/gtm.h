@@ -25,7 +25,7 @@ extern "C" {
 #define GTM_N_OUT 8
 #define GTM_N_TEL 12
 #define GTM_N_STAGES 2
-#define GTM_SOURCE_HASH "d01fc902aee55cb186d04028ecfa9b46bfb9d0d5f528d0dc73db08ac4c1987d3"
+#define GTM_SOURCE_HASH "5562617923b22f49abca0aebcc753a40b0d9056ead1787905c54f943c821d698"
 
 /* loop "sp": augmented state [int_dalpha, dalpha, q, z], inputs [de] */
 typedef struct {

@@ -70,5 +70,5 @@ long gtm_plant_ws_size(void)
 
 const char *gtm_plant_source_hash(void)
 {
-    return "d01fc902aee55cb186d04028ecfa9b46bfb9d0d5f528d0dc73db08ac4c1987d3";
+    return "5562617923b22f49abca0aebcc753a40b0d9056ead1787905c54f943c821d698";
 }

@@ -24,7 +24,7 @@ extern "C" {
 #define REF_BLEND_N_OUT 2
 #define REF_BLEND_N_TEL 6
 #define REF_BLEND_N_STAGES 1
-#define REF_BLEND_SOURCE_HASH "073e1359024201d74752f205baab7397fcc6b35cdb8a12d27f1431cfbfdfadca"
+#define REF_BLEND_SOURCE_HASH "405e536fe161d9b6f390258a848fe83dac3eb58dcf23dcd1f976bf667a1fb697"
 
 /* loop "coupled": augmented state [x1, x2, x3], inputs [u1, u2] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u1, u2
 """
 
 MODEL = "ref_blend"
-SOURCE_HASH = "073e1359024201d74752f205baab7397fcc6b35cdb8a12d27f1431cfbfdfadca"
+SOURCE_HASH = "405e536fe161d9b6f390258a848fe83dac3eb58dcf23dcd1f976bf667a1fb697"
 DT = 0.01
 INPUTS = ['x1', 'x2', 'x3']
 OUTPUTS = ['u1', 'u2']

@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SCALAR_N_OUT 1
 #define REF_SCALAR_N_TEL 6
 #define REF_SCALAR_N_STAGES 1
-#define REF_SCALAR_SOURCE_HASH "72226f8d6510a1cba631b844776e23514e81a2db844dbb3f7ecda7bf2d125df1"
+#define REF_SCALAR_SOURCE_HASH "7534f1be59f01f1cc1a3251f92d8289fa653ffc14ff650179e8964e9a9be3e12"
 
 /* loop "cubic": augmented state [x], inputs [u] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_scalar"
-SOURCE_HASH = "72226f8d6510a1cba631b844776e23514e81a2db844dbb3f7ecda7bf2d125df1"
+SOURCE_HASH = "7534f1be59f01f1cc1a3251f92d8289fa653ffc14ff650179e8964e9a9be3e12"
 DT = 0.001
 INPUTS = ['x']
 OUTPUTS = ['u']

@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SERVO_N_OUT 1
 #define REF_SERVO_N_TEL 6
 #define REF_SERVO_N_STAGES 1
-#define REF_SERVO_SOURCE_HASH "1d2041c46d687fb0ea61d912f701be5e332a8aa96b4a0ce278a02da6657333dc"
+#define REF_SERVO_SOURCE_HASH "c4971cf7eee80fd7d835732afe5a565d1493c4031a6e2f6bff48640e39d0c9b2"
 
 /* loop "pitch": augmented state [int_theta, theta, q, z], inputs [u] */
 typedef struct {

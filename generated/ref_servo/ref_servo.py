@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_servo"
-SOURCE_HASH = "1d2041c46d687fb0ea61d912f701be5e332a8aa96b4a0ce278a02da6657333dc"
+SOURCE_HASH = "c4971cf7eee80fd7d835732afe5a565d1493c4031a6e2f6bff48640e39d0c9b2"
 DT = 0.005
 INPUTS = ['theta', 'q', 'ref_theta', 'd']
 OUTPUTS = ['u']

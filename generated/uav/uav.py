@@ -9,7 +9,7 @@ Outputs : throttle, elevator, v_c, gamma_c, d_gamma, gamma_zem
 """
 
 MODEL = "uav"
-SOURCE_HASH = "30fccad3abcbec210420a0e6cc8568804b1a38b7151d68ab99e0b5205f8de4d2"
+SOURCE_HASH = "23c15b69e6dc1f00d254e857934fbced4254cd3791f72094e763d4c4b19609f1"
 DT = 0.01
 INPUTS = ['Vt', 'alpha', 'beta', 'phi', 'theta', 'psi', 'p', 'q', 'r', 'xe', 'ye', 'h', 't', 'traj_x_gs', 'traj_h0', 'traj_gamma_deg', 'traj_h_flare', 'traj_tau_flare', 'traj_V', 'damaged_target']
 OUTPUTS = ['throttle', 'elevator', 'v_c', 'gamma_c', 'd_gamma', 'gamma_zem']

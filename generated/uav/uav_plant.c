@@ -66,5 +66,5 @@ long uav_plant_ws_size(void)
 
 const char *uav_plant_source_hash(void)
 {
-    return "30fccad3abcbec210420a0e6cc8568804b1a38b7151d68ab99e0b5205f8de4d2";
+    return "23c15b69e6dc1f00d254e857934fbced4254cd3791f72094e763d4c4b19609f1";
 }

@@ -9,7 +9,7 @@ Outputs : throttle, elevator, e_gamma, elevator_raw, nu_q, nu_v
 """
 
 MODEL = "uav_ndi"
-SOURCE_HASH = "e150be5997d90264155c46392fddb14b9fd04c2dee843b034f3a11e1768fbce9"
+SOURCE_HASH = "75bf0d99b7562bcf441df668d4cdb836f51f4d7ff80837cfb374151777571aaf"
 DT = 0.01
 INPUTS = ['Vt', 'alpha', 'beta', 'phi', 'theta', 'psi', 'p', 'q', 'r', 'xe', 'ye', 'h', 't', 'traj_x_gs', 'traj_h0', 'traj_gamma_deg', 'traj_h_flare', 'traj_tau_flare', 'traj_V', 'damaged_target']
 OUTPUTS = ['throttle', 'elevator', 'e_gamma', 'elevator_raw', 'nu_q', 'nu_v']
