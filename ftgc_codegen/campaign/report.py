@@ -41,6 +41,11 @@ class _Axis:
         if self.binned:
             finite = [v for v in map(_num, values) if math.isfinite(v)]
             lo, hi = (min(finite), max(finite)) if finite else (0.0, 1.0)
+            # the declared range, where there is one: maps of two campaigns (or of a partial run) line up
+            if p.form == "uniform":
+                lo, hi = p.lo, p.hi
+            else:
+                lo, hi = (p.clip[0] if p.clip[0] is not None else lo), (p.clip[1] if p.clip[1] is not None else hi)
             hi = hi if hi > lo else lo + 1.0
             self.edges = np.linspace(lo, hi, bins + 1)
             self.labels = [f"{a:.3g}–{b:.3g}" for a, b in zip(self.edges[:-1], self.edges[1:])]
@@ -78,7 +83,8 @@ def _survivability(c: Campaign, rows: list[dict[str, Any]], out: Path, plt: Any)
     params = {p.name: p for p in c.parameters}
     ax = [_Axis(params[m], [r.get(f"p.{m}") for r in rows], c.report.bins) for m in c.report.map]
     labels = [k.label for k in c.controllers]
-    fig, axes = plt.subplots(1, len(labels), figsize=(4.6 * len(labels) + 0.8, 4.2), squeeze=False)
+    fig, axes = plt.subplots(1, len(labels), figsize=(5.4 * len(labels) + 1.0, 4.4), squeeze=False)
+    fig.subplots_adjust(wspace=0.45)
     md: list[str] = []
     im = None
     for j, lab in enumerate(labels):

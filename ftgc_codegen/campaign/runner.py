@@ -61,17 +61,31 @@ def outcome(criteria: Criteria, error: str, metrics: dict[str, Any]) -> tuple[st
         return "error", str(exc)
 
 
+def own_metrics(metrics: dict[str, Any], suffix: str, suffixes: list[str]) -> dict[str, Any]:
+    """One controller's metrics from a call that flew several: its suffix stripped, the others' dropped."""
+    if not suffix:
+        return metrics
+    out = {}
+    for k, v in metrics.items():
+        if k.endswith(suffix):
+            out[k[: -len(suffix)]] = v
+        elif not any(k.endswith(s) for s in suffixes):
+            out.setdefault(k, v)  # shared by all controllers
+    return out
+
+
 def make_row(c: Campaign, run: Run, res: dict[str, Any], text_params: set[str]) -> dict[str, Any]:
     """The flat table row of one run: identity, parameters (p.*), metrics (m.*), outcome, timing."""
     run_error = res.get("error", "")
-    oc, err = outcome(c.success, run_error, res.get("metrics", {}))
+    metrics = own_metrics(res.get("metrics", {}), run.metrics_suffix, [k.metrics_suffix for k in c.controllers])
+    oc, err = outcome(c.success, run_error, metrics)
     row: dict[str, Any] = {"key": run.key, "index": run.index, "campaign": c.name, "scenario": run.scenario,
                            "controller": run.controller, "damage": run.damage,
                            "kwargs": json.dumps(run.kwargs, sort_keys=True), "duration_s": run.duration_s}
     for k, v in run.params.items():
         # one type per column across part files: text where any value of the parameter is text
         row[f"p.{k}"] = str(v) if k in text_params else float(v)
-    for k, v in res.get("metrics", {}).items():
+    for k, v in metrics.items():
         row[f"m.{k}"] = float(v) if isinstance(v, int) and not isinstance(v, bool) else v
     row.update(outcome=oc, success=oc == "success", error=err, run_error=run_error,
                wall_s=float(res.get("wall_s", 0.0)), worker=res.get("worker", ""),
@@ -101,12 +115,12 @@ def build_models(c: Campaign) -> None:
         build(m)
 
 
-def _client(scheduler: str | None, workers: int) -> tuple[Any, Any]:
+def _client(scheduler: str | None, workers: int, connect_timeout_s: float) -> tuple[Any, Any]:
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
         try:
-            return Client(scheduler, timeout="20s"), None
+            return Client(scheduler, timeout=f"{connect_timeout_s}s"), None
         except (OSError, TimeoutError) as exc:
             raise FtgcError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
@@ -116,17 +130,19 @@ def _client(scheduler: str | None, workers: int) -> tuple[Any, Any]:
 
 def run_campaign(c: Campaign, out: Path, *, scheduler: str | None = None, workers: int = 2,
                  limit: int | None = None, progress: bool = True, client: Any = None,
-                 report: bool = True) -> Summary:
+                 report: bool = True, connect_timeout_s: float = 15.0, retry_errors: bool = False) -> Summary:
     """Execute the runs of ``c`` not yet in ``out``/results.parquet (at most ``limit`` of them) and report."""
     out = Path(out)
     store = ResultStore(out)
     order = {r.key: r.index for r in c.runs}
     with FolderLock(out):
-        done = store.keys()
+        done = store.keys(with_run_errors=not retry_errors)
         todo = [r for r in c.runs if r.key not in done]
         skipped = len(c.runs) - len(todo)
-        if limit is not None:
-            todo = todo[:limit]
+        if limit is not None:  # a limit counts scenario calls: the rows of one call are made together
+            calls = list(dict.fromkeys(r.call_key or r.key for r in todo))[:limit]
+            keep = set(calls)
+            todo = [r for r in todo if (r.call_key or r.key) in keep]
         t0 = time.perf_counter()
         n_workers = 0
         if todo:
@@ -134,7 +150,7 @@ def run_campaign(c: Campaign, out: Path, *, scheduler: str | None = None, worker
             own = client is None
             cluster = None
             if own:
-                client, cluster = _client(scheduler, workers)
+                client, cluster = _client(scheduler, workers, connect_timeout_s)
             try:
                 n_workers = _n_workers(client)
                 _execute(c, todo, client, store, progress)
@@ -173,27 +189,30 @@ def _execute(c: Campaign, todo: list[Run], client: Any, store: ResultStore, prog
     from tqdm import tqdm
 
     text = _text_params(c)
-    by_key = {r.key: r for r in todo}
-    # task keys carry the run key, so the scheduler's dashboard and logs name the run
-    futures = client.map(execute, [r.to_dict() for r in todo], key=[f"ftgc-run-{r.key}" for r in todo], pure=False)
-    fut_run = {f.key: by_key[f.key.removeprefix("ftgc-run-")] for f in futures}
+    calls: dict[str, list[Run]] = {}  # one task per call: controllers flown by one call share it
+    for r in todo:
+        calls.setdefault(r.call_key or r.key, []).append(r)
+    first = [rs[0] for rs in calls.values()]
+    # task keys carry the call key, so the scheduler's dashboard and logs name the run
+    futures = client.map(execute, [r.to_dict() for r in first], key=[f"ftgc-run-{k}" for k in calls], pure=False)
+    fut_runs = {f.key: calls[f.key.removeprefix("ftgc-run-")] for f in futures}
     buf: list[dict[str, Any]] = []
     last = time.monotonic()
     errors = 0
     bar = tqdm(total=len(todo), desc=c.name, unit="run", file=sys.stderr, disable=not progress, dynamic_ncols=True)
     try:
         for fut in as_completed(futures):
-            run = fut_run[fut.key]
+            runs = fut_runs[fut.key]
             if fut.status == "finished":
                 res = fut.result()
             else:  # the task itself failed: the worker died (crash in C, out of memory) or could not unpickle
                 exc = fut.exception()
                 res = {"error": f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"[:500],
                        "metrics": {}, "wall_s": 0.0}
-            buf.append(make_row(c, run, res, text))
+            buf.extend(make_row(c, run, res, text) for run in runs)
             fut.release()
-            bar.update(1)
-            errors += buf[-1]["outcome"] == "error"
+            bar.update(len(runs))
+            errors += sum(b["outcome"] == "error" for b in buf[-len(runs):])
             bar.set_postfix_str(f"{errors} errors", refresh=False)
             if len(buf) >= FLUSH_ROWS or time.monotonic() - last > FLUSH_S:
                 store.append(buf)

@@ -70,7 +70,7 @@ class Parameter:
             lo, hi = self.clip
             v = max(v, lo) if lo is not None else v
             v = min(v, hi) if hi is not None else v
-        return float(f"{v:.10g}")  # what the damage string carries is what is flown and stored
+        return float(f"{v:.6g}")  # 6 digits: short damage strings, and what they carry is what is flown and stored
 
     def endpoints(self) -> list[Any]:
         """Values whose validity stands for the whole parameter (all listed values, or a range's ends)."""
@@ -144,16 +144,22 @@ def _parameter(name: str, spec: Any, sampling: str) -> Parameter:
 
 @dataclass(frozen=True)
 class Controller:
-    """A controller variant: a label, the scenario that flies it and the arguments that select it."""
+    """A controller variant: a label, the scenario that flies it and the arguments that select it.
+
+    ``metrics_suffix``: for scenarios that fly every controller in one call and suffix each one's metrics
+    (uav-thrust-loss: ``landed_sdre``, ``landed_di``); the call is made once and gives one row per controller.
+    """
 
     label: str
     scenario: str
     args: dict[str, Any]
+    metrics_suffix: str = ""
 
 
 @dataclass(frozen=True)
 class Run:
-    """One run: which scenario with which call; ``key`` is the hash of that call."""
+    """One run (one row): which scenario with which call; ``key`` hashes the call (and the controller's metric
+    suffix, where one call serves several controllers: those runs share ``call_key``)."""
 
     index: int
     key: str
@@ -164,6 +170,8 @@ class Run:
     kwargs: dict[str, Any]
     duration_s: float
     accepts_damage: bool
+    call_key: str = ""
+    metrics_suffix: str = ""
 
     def call_kwargs(self) -> dict[str, Any]:
         kw: dict[str, Any] = {"duration_s": self.duration_s, **self.kwargs}
@@ -174,7 +182,8 @@ class Run:
     def to_dict(self) -> dict[str, Any]:
         return {"index": self.index, "key": self.key, "scenario": self.scenario, "controller": self.controller,
                 "params": dict(self.params), "damage": self.damage, "kwargs": dict(self.kwargs),
-                "duration_s": self.duration_s, "accepts_damage": self.accepts_damage}
+                "duration_s": self.duration_s, "accepts_damage": self.accepts_damage, "call_key": self.call_key,
+                "metrics_suffix": self.metrics_suffix}
 
 
 def run_key(scenario: str, damage: str, kwargs: dict[str, Any], duration_s: float) -> str:
@@ -220,8 +229,9 @@ class Campaign:
         return [p.name for p in self.parameters if p.swept]
 
     def rerun_command(self, run: Run) -> str:
-        sim = self.adapters[run.scenario].sim_command(run.damage, run.kwargs, run.duration_s,
-                                                      None if len(self.controllers) == 1 else run.controller)
+        # one call that flies every controller (metrics_suffix) is rerun by sim as it is
+        ctrl = None if len(self.controllers) == 1 or run.metrics_suffix else run.controller
+        sim = self.adapters[run.scenario].sim_command(run.damage, run.kwargs, run.duration_s, ctrl)
         where = str(self.path) if self.path is not None else "CAMPAIGN.toml"
         return sim or f"ftgc-gen campaign {where} --rerun {run.key}"
 
@@ -336,15 +346,21 @@ def _controllers(spec: Any, scenario: str) -> list[Controller]:
             continue
         if not isinstance(e, dict) or "label" not in e:
             raise CampaignError(f"[campaign] controllers: each entry is a name or a table with a label, got {e!r}")
-        bad = sorted(set(e) - {"label", "scenario", "controller", "args"})
+        bad = sorted(set(e) - {"label", "scenario", "controller", "args", "metrics_suffix"})
         if bad:
             raise CampaignError(f"[campaign] controllers: unknown key(s) {', '.join(bad)} in {e['label']!r}")
         args = dict(e.get("args", {}))
         if "controller" in e:
             args["controller"] = e["controller"]
-        out.append(Controller(check_name(e["label"], "controller label"), e.get("scenario", scenario), args))
+        suffix = e.get("metrics_suffix", "")
+        if not isinstance(suffix, str):
+            raise CampaignError(f"[campaign] controllers: metrics_suffix of {e['label']!r} must be a string")
+        out.append(Controller(check_name(e["label"], "controller label"), e.get("scenario", scenario), args,
+                              suffix))
     if len({k.label for k in out}) != len(out):
         raise CampaignError("[campaign] controllers: labels must differ")
+    if any(k.metrics_suffix for k in out) and not all(k.metrics_suffix for k in out):
+        raise CampaignError("[campaign] controllers: give every controller a metrics_suffix, or none")
     return out
 
 
@@ -438,9 +454,11 @@ def _expand(c: Campaign) -> list[Run]:
                     raise CampaignError(f"run {len(runs)} ({', '.join(f'{a}={b}' for a, b in pt.items())}): "
                                         f"{exc}") from None
                 checked.add((k.scenario, damage))
-            key = run_key(k.scenario, damage if ad.accepts_damage else "", kwargs, c.duration_s)
+            call = run_key(k.scenario, damage if ad.accepts_damage else "", kwargs, c.duration_s)
+            key = call if not k.metrics_suffix else hashlib.sha256(f"{call} {k.metrics_suffix}".encode()).hexdigest()
+            key = key[:16]
             runs.append(Run(len(runs), key, k.scenario, k.label, dict(pt), damage, kwargs, c.duration_s,
-                            ad.accepts_damage))
+                            ad.accepts_damage, call, k.metrics_suffix))
     keys = [r.key for r in runs]
     if len(set(keys)) != len(keys):
         dup = next(r for r in runs if keys.count(r.key) > 1)

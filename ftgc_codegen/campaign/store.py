@@ -26,6 +26,13 @@ def _cell(v: Any) -> Any:
     return json.dumps(v, sort_keys=True) if isinstance(v, (dict, list)) else v
 
 
+def _table(rows: list[dict[str, Any]]) -> pa.Table:
+    """Columns from the union of the rows' keys (Table.from_pylist would take the first row's keys only, and an
+    error row first in a batch would drop every metric column of the rest)."""
+    cols = list(dict.fromkeys(k for r in rows for k in r))
+    return pa.Table.from_pydict({k: [_cell(r.get(k)) for r in rows] for k in cols})
+
+
 class ResultStore:
     def __init__(self, folder: Path) -> None:
         self.folder = Path(folder)
@@ -41,7 +48,7 @@ class ResultStore:
         return files + (sorted(self.parts.glob("part-*.parquet")) if self.parts.exists() else [])
 
     def read(self) -> list[dict[str, Any]]:
-        """Every stored row (first one wins for a key), as dicts with flat column names."""
+        """Every stored row (the latest one wins for a key: a retried run replaces its error), flat columns."""
         tables = []
         for f in self._files():
             try:
@@ -51,28 +58,25 @@ class ResultStore:
         if not tables:
             return []
         rows = pa.concat_tables(tables, promote_options="permissive").to_pylist()
-        seen: set[str] = set()
-        out = []
-        for r in rows:
-            if r["key"] not in seen:
-                seen.add(r["key"])
-                out.append(r)
-        return out
+        return list({r["key"]: r for r in rows}.values())  # files are read oldest first; dict keeps first position
 
-    def keys(self) -> set[str]:
-        keys: set[str] = set()
+    def keys(self, with_run_errors: bool = True) -> set[str]:
+        """Keys of the stored runs; without those whose run failed (to retry them) when with_run_errors is False."""
+        latest: dict[str, bool] = {}
         for f in self._files():
             try:
-                keys.update(pq.read_table(f, columns=["key"]).column("key").to_pylist())
+                t = pq.read_table(f, columns=[c for c in ("key", "run_error") if c in pq.read_schema(f).names])
             except (OSError, pa.ArrowInvalid) as exc:
                 raise CampaignError(f"results file {f} is unreadable ({exc}); move it away to rerun its runs") from None
-        return keys
+            errs = t.column("run_error").to_pylist() if "run_error" in t.column_names else [""] * t.num_rows
+            latest.update(zip(t.column("key").to_pylist(), (bool(e) for e in errs)))
+        return {k for k, failed in latest.items() if with_run_errors or not failed}
 
     def append(self, rows: list[dict[str, Any]]) -> Path | None:
         if not rows:
             return None
         self.parts.mkdir(parents=True, exist_ok=True)
-        table = pa.Table.from_pylist([{k: _cell(v) for k, v in r.items()} for r in rows])
+        table = _table(rows)
         self._n += 1
         name = f"part-{time.time_ns():020d}-{os.getpid()}-{self._n:05d}.parquet"
         tmp = self.parts / f".{name}.tmp"
@@ -90,7 +94,7 @@ class ResultStore:
         rows = self.read()
         if order:
             rows.sort(key=lambda r: (order.get(r["key"], len(order)), r["key"]))
-        table = pa.Table.from_pylist(rows)
+        table = _table(rows)
         tmp = self.folder / f".{RESULTS}.tmp{os.getpid()}"
         pq.write_table(table, tmp)
         os.replace(tmp, self.results)

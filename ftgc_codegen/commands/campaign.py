@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from ..errors import FtgcError
@@ -26,9 +27,14 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("file", type=Path, help="campaign file (TOML; see docs/campaigns.md and campaigns/)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="an existing Dask scheduler (e.g. tcp://127.0.0.1:8786); default: a LocalCluster")
-    p.add_argument("--workers", type=_count, default=2, help="LocalCluster worker processes, 1 thread each (default 2)")
+    p.add_argument("--workers", type=_count, default=2, metavar="N",
+                   help="LocalCluster worker processes, 1 thread each (default 2)")
     p.add_argument("--out", type=Path, help="output folder (default out/campaigns/<name>)")
-    p.add_argument("--limit", type=_count, help="run at most N runs not yet in the results, then stop")
+    p.add_argument("--limit", type=_count, metavar="N",
+                   help="run at most N scenario calls not yet in the results, then stop")
+    p.add_argument("--retry-errors", action="store_true",
+                   help="run again the runs whose row is an error (e.g. a stale build); their new rows replace them")
+    p.add_argument("--report-only", action="store_true", help="rewrite report.md from the stored results; run nothing")
     p.add_argument("--list", action="store_true", help="list the runs (index, key, parameters) and exit")
     p.add_argument("--rerun", metavar="KEY", help="fly one run alone in this process and write its time series")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -42,9 +48,12 @@ def run(args: argparse.Namespace) -> int:
     if args.scheduler and args.workers != 2:
         raise FtgcError("--workers sizes the LocalCluster; with --scheduler the scheduler's workers are used")
     if args.list:
-        for r in c.runs:
-            ps = ", ".join(f"{k}={v}" for k, v in r.params.items())
-            print(f"{r.index:5d} {r.key} {r.controller} {ps}")
+        try:
+            for r in c.runs:
+                ps = ", ".join(f"{k}={v}" for k, v in r.params.items())
+                print(f"{r.index:5d} {r.key} {r.controller} {ps}")
+        except BrokenPipeError:  # `| head` closed the pipe: that is the reader's choice, not an error
+            sys.stderr.close()
         return 0
     if args.rerun:
         r, res, out = rerun(c, args.rerun, args.out)
@@ -59,8 +68,9 @@ def run(args: argparse.Namespace) -> int:
             print(f"{c.name} run {r.index} ({r.key}, {r.controller}): {oc}{': ' + err if err else ''}; wrote {out}")
         return 0
     out = args.out or Path("out") / "campaigns" / c.name
-    s = run_campaign(c, out, scheduler=args.scheduler, workers=args.workers, limit=args.limit,
-                     progress=not args.no_progress)
+    s = run_campaign(c, out, scheduler=args.scheduler, workers=args.workers,
+                     limit=0 if args.report_only else args.limit, progress=not args.no_progress,
+                     retry_errors=args.retry_errors)
     if args.json:
         print(json.dumps(s.to_json(), indent=2))
         return 0

@@ -213,11 +213,19 @@ APPROACH = dict(gs_x0=0.0, gs_y0=0.0, gs_h0=ALT0, gs_heading=0.0, gs_gamma_deg=-
 APPROACH_DAMAGE = "elevator=0.5, aileron=0.8, rudder=0.8, thrust=0.8"  # seed §4.4.2: from t = 0
 
 
-def _approach(duration_s: float = 300.0, damage: str = APPROACH_DAMAGE) -> SimResult:
+def _approach(duration_s: float = 300.0, damage: str = APPROACH_DAMAGE, lateral_offset_m: float = 0.0,
+              heading_error_deg: float = 0.0) -> SimResult:
     """Seed Fig. 4.26-4.30: from 3000 m down a -4 deg glide slope with an exponential flare (30 m, tau 3.5 s:
     the reference touches down at 1.9 m/s), actuator damage and 20 % thrust loss from t = 0, ZEM guidance
     commanding V, gamma, chi; the run ends at touchdown (h = 0)."""
-    r = fly(duration_s, lambda t, c: None, damage=damage, guidance=APPROACH, stop=lambda t, x: x[11] <= 0.0)
+    x0 = None
+    if lateral_offset_m or heading_error_deg:  # start beside the path and/or off its heading (campaign parameters)
+        from models.b747.aircraft import make_aircraft
+
+        x0 = np.array(trim(make_aircraft(), ALT0, V0).x, dtype=float)
+        x0[10] += lateral_offset_m
+        x0[5] += np.radians(heading_error_deg)
+    r = fly(duration_s, lambda t, c: None, damage=damage, guidance=APPROACH, x0=x0, stop=lambda t, x: x[11] <= 0.0)
     X = np.column_stack([r[k] for k in list(r)[1:13]])
     fpa = flight_path_series(X)
     t = r["t_s"]
