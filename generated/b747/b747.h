@@ -27,7 +27,7 @@ extern "C" {
 #define B747_N_OUT 14
 #define B747_N_TEL 24
 #define B747_N_STAGES 4
-#define B747_SOURCE_HASH "cc8ad92e2cbf34a462de10304d7142039e7730edaa243769011908702aa690d0"
+#define B747_SOURCE_HASH "b3d2fb55d3d69561ca1f02ce68359b940bec8f5a07e3a8296879b618a559f4a9"
 
 /* loop "speed": augmented state [Vt], inputs [throttle] */
 typedef struct {

@@ -66,5 +66,5 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "cc8ad92e2cbf34a462de10304d7142039e7730edaa243769011908702aa690d0";
+    return "b3d2fb55d3d69561ca1f02ce68359b940bec8f5a07e3a8296879b618a559f4a9";
 }

@@ -114,6 +114,81 @@ def _appendix_b_inner(st: dict, u: dict, th: dict) -> Given:
     return Given(A=A, B=B, a_z=xd0[6:9] / z0)
 
 
+def _sinc(v: ca.SX) -> ca.SX:
+    """sin(v)/v, its removable singularity filled (the seed's sin(a)/a terms of Appendix B)."""
+    return ca.if_else(ca.fabs(v) < 1e-6, 1.0 - v**2 / 6.0, ca.sin(v) / ca.if_else(ca.fabs(v) < 1e-6, 1.0, v))
+
+
+def _cosc(v: ca.SX) -> ca.SX:
+    """(cos(v) - 1)/v, its removable singularity filled."""
+    return ca.if_else(ca.fabs(v) < 1e-6, -v / 2.0, (ca.cos(v) - 1.0) / ca.if_else(ca.fabs(v) < 1e-6, 1.0, v))
+
+
+def _forces_terms(x: ca.SX, u: ca.SX, pv: ca.SX) -> dict:
+    """q S, CL, CD, CY, total thrust and mass at a state, from the aircraft's own aero (for Appendix B)."""
+    from ftgc_codegen.aircraft.atmosphere import isa
+
+    C = AC.aero_coefficients(x, u, pv)
+    rho = isa(x[11])[2]
+    qS = 0.5 * rho * x[0] ** 2 * AC.S * pv[8]
+    T4 = sum(AC.engine_thrust(x, u, pv))  # the seed's 4 T delta_th
+    return {"qS": qS, "CL": C["CL"], "CD": C["CD"], "CY": C["CY"], "T4": T4, "m": AC.mass, "g": 9.80665}
+
+
+def _appendix_b_outer(st: dict, u: dict, th: dict, x: ca.SX) -> Given:
+    """The seed's outer-loop SDC (eq. 4.37, B.44-B.60) as written: 0.0436 is the seed's engine incidence (our
+    engines have none), phi stands for mu (B.51), and b33 = sin(alpha)/cos(beta) from eq. A.26 (B lists only b31)."""
+    al, be, mu = st["alpha"], st["beta"], st["mu"]
+    pv = ca.vertcat(*[th[n] for n in PARAMS])
+    uu = ca.vertcat(th["throttle"], th["elevator"], th["aileron"], th["rudder"])
+    F = _forces_terms(x, uu, pv)
+    qS, CL, CD, CY, T4, m, g = (F[k] for k in ("qS", "CL", "CD", "CY", "T4", "m", "g"))
+    Vt, gam, theta, phi = th["Vt"], th["gamma"], x[4], x[3]
+    z = 1.0
+    A = ca.SX.zeros(3, 3)
+    az = ca.SX.zeros(3, 1)
+    A[0, 0] = g / Vt * ca.sin(theta) * _sinc(al)  # B.44
+    az[0] = -qS / (m * Vt * z) * CL + (-0.0436 * T4 * ca.cos(al) - T4 * ca.sin(al)) / (m * Vt * z)  # B.45
+    A[1, 0] = g / Vt * ca.cos(theta) * ca.cos(phi) * ca.sin(be) * _sinc(al)  # B.49
+    A[1, 1] = qS / (m * Vt) * CD * _sinc(be) + g / Vt * ca.sin(theta) * ca.cos(al) * _sinc(be)  # B.50
+    A[1, 2] = g / Vt * ca.cos(theta) * ca.cos(be) * _sinc(phi)  # B.51
+    az[1] = (qS * CY * ca.cos(be) - T4 * ca.cos(al) * ca.sin(be) + 0.0436 * T4 * ca.sin(al) * ca.sin(be)) / (
+        m * Vt * z)  # B.52
+    A[2, 0] = T4 / (m * Vt) * ca.tan(be) * _sinc(al)  # B.55
+    A[2, 1] = (qS / (m * Vt) * CD * ca.cos(mu) * ca.tan(gam) * _sinc(be) + qS / (m * Vt) * ca.cos(be) * CL * _sinc(be)
+               - T4 / (m * Vt) * ca.cos(al) * ca.tan(gam) * ca.cos(mu) * _sinc(be)
+               - g * ca.cos(gam) * ca.cos(mu) / (Vt * ca.cos(be)) * _sinc(be))  # B.56
+    A[2, 2] = (qS / (m * Vt) * CL * ca.tan(gam) * _sinc(mu) + T4 / (m * Vt) * ca.sin(al) * ca.tan(gam) * _sinc(mu))
+    az[2] = qS / (m * Vt) * CY * ca.tan(gam) * ca.cos(mu) * ca.cos(be)  # B.58 (the seed drops its 1/z)
+    B = ca.SX.zeros(3, 3)
+    B[0, 0], B[0, 1], B[0, 2] = -ca.cos(al) * ca.sin(be), ca.cos(be), -ca.sin(al) * ca.sin(be)  # B.46-B.48
+    B[1, 0], B[1, 2] = ca.sin(al), -ca.cos(al)  # B.53, B.54
+    B[2, 0], B[2, 2] = ca.cos(al) / ca.cos(be), ca.sin(al) / ca.cos(be)  # B.59, eq. A.26
+    del u
+    return Given(A=A, B=B, a_z=az)
+
+
+def _appendix_b_path(st: dict, u: dict, th: dict, x: ca.SX) -> Given:
+    """The seed's flight-path SDC (eq. 4.39, B.61-B.65) as written (lift in the z column, thrust in b11)."""
+    gam, al, mu = st["gamma"], u["alpha"], u["mu"]
+    pv = ca.vertcat(*[th[n] for n in PARAMS])
+    uu = ca.vertcat(th["throttle"], th["elevator"], th["aileron"], th["rudder"])
+    F = _forces_terms(x, uu, pv)
+    qS, CL, CD, CY, T4, m, g = (F[k] for k in ("qS", "CL", "CD", "CY", "T4", "m", "g"))
+    Vt, be = th["Vt"], th["beta"]
+    z = 1.0
+    A = ca.SX.zeros(2, 2)
+    az = ca.SX.zeros(2, 1)
+    A[0, 0] = -g / Vt * _cosc(gam)  # B.61
+    az[0] = -qS / (m * Vt * z) * (CD * ca.sin(be) * ca.sin(mu) + CY * ca.sin(mu) * ca.cos(be) - CL * ca.cos(mu))  # B.62
+    az[1] = (qS * CD * ca.sin(be) + qS * CY * ca.cos(be) - T4 * ca.sin(be) * ca.cos(al)) / (m * Vt * ca.cos(gam) * z)
+    B = ca.SX.zeros(2, 2)
+    B[0, 0] = T4 / (m * Vt) * ca.cos(mu) * _sinc(al) + T4 / (m * Vt) * ca.sin(mu) * ca.sin(be) * _cosc(al)  # B.63
+    B[1, 1] = ((qS * CD * ca.sin(be) + qS * CY * ca.cos(be) - T4 * ca.sin(be) * ca.cos(al)) / (m * Vt * ca.cos(gam))
+               * _cosc(mu) + (qS * CL + T4 * ca.sin(al)) / (m * Vt * ca.cos(gam)) * _sinc(mu))  # B.65
+    return Given(A=A, B=B, a_z=az)
+
+
 def outer_loop() -> Loop:
     """alpha, beta, mu by the body rates (eq. 4.37): alpha', beta' from A.10/A.16, mu' by the chain rule."""
     st = _sym(["alpha", "beta", "mu"])
@@ -123,11 +198,12 @@ def outer_loop() -> Loop:
     x, xd = _xdot(s, ca.vertcat(th["throttle"], th["elevator"], th["aileron"], th["rudder"]))
     mu_dot = wind_rates(x, xd)[2]
     f = ca.vertcat(xd[1], xd[2], mu_dot)
+    seed_b = _appendix_b_outer(st, u, th, x)
     return Loop(
         name="outer", states=list(st.values()), inputs=list(u.values()), params=list(th.values()), f=f,
         Q=[1.0, 1.0, 1.0, 0.0, 0.0, 0.0], R=OUTER_R,  # seed eq. 4.38: Q as the seed; R see OUTER_R
         track=["alpha", "beta", "mu"], z0=1.0, lam=1e3,  # a44 = -1e3 (eq. B.60)
-        factorisations={"exact": Auto()},
+        factorisations={"exact": Auto(), "appendix_b": seed_b},
         u_lo=[-0.3, -0.15, -0.15], u_hi=[0.3, 0.15, 0.15], u_rate=[0.5, 0.3, 0.3],
         envelope=Envelope(ranges={"alpha": FLIGHT["alpha"], "beta": FLIGHT["beta"], "mu": FLIGHT["mu"],
                                   "p": (-0.2, 0.2), "q": (-0.1, 0.1), "r": (-0.1, 0.1),
@@ -155,7 +231,7 @@ def path_loop() -> Loop:
         name="path", states=list(st.values()), inputs=list(u.values()), params=list(th.values()), f=f,
         Q=[100.0, 100.0, 0.0, 0.0], R=PATH_R,  # seed eq. 4.40: Q as the seed; R see PATH_R
         track=["gamma", "chi"], z0=1.0, lam=1e3, u0=ca.vertcat(th["alpha_trim"], 0.0),
-        factorisations={"exact": Auto()},
+        factorisations={"exact": Auto(), "appendix_b": _appendix_b_path(st, u, th, x)},
         u_lo=[-2.0 * DEG, -30.0 * DEG], u_hi=[12.0 * DEG, 30.0 * DEG], u_rate=[3.0 * DEG, 10.0 * DEG],
         envelope=Envelope(ranges={"gamma": FLIGHT["gamma"], "chi": (-np.pi, np.pi), "alpha": FLIGHT["alpha"],
                                   "mu": FLIGHT["mu"], "Vt": FLIGHT["Vt"], "beta": FLIGHT["beta"],
