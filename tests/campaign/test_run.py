@@ -62,9 +62,10 @@ def test_smoke_default_cluster_writes_results_and_maps(tmp_path: Path, capsys) -
 
 
 def test_interrupt_then_restart_skips_finished_runs(tmp_path: Path) -> None:
-    """Interrupt a running campaign (SIGINT, as Ctrl-C) after its first run; the restart runs only the rest."""
-    f = write(tmp_path, SHORT.format(name="kill", duration=35.0, extra="",
-                                     params="elevator = [1.0, 0.5]\nthrust = [1.0, 0.7]"))
+    """Interrupt a running campaign (SIGINT, as Ctrl-C) after its first run; the restart runs only the rest.
+    12 runs of 120 s simulated (~1 s each on 2 workers) so the rest cannot finish before the signal lands."""
+    f = write(tmp_path, SHORT.format(name="kill", duration=120.0, extra="",
+                                     params="elevator = [1.0, 0.8, 0.5]\nthrust = [1.0, 0.9, 0.8, 0.7]"))
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     env.pop("FTGC_DEBUG", None)
@@ -76,7 +77,7 @@ def test_interrupt_then_restart_skips_finished_runs(tmp_path: Path) -> None:
     reader.start()
     deadline = time.monotonic() + 90
     while time.monotonic() < deadline and proc.poll() is None:
-        if "| 1/4" in "".join(lines):  # tqdm: the first run has finished
+        if "| 1/12" in "".join(lines):  # tqdm: the first run has finished
             proc.send_signal(signal.SIGINT)
             break
         time.sleep(0.02)
@@ -84,10 +85,10 @@ def test_interrupt_then_restart_skips_finished_runs(tmp_path: Path) -> None:
     reader.join(timeout=10)
     assert rc == 130, "".join(lines)
     first = {r["key"]: r for r in ResultStore(out).read()}
-    assert 1 <= len(first) < 4
+    assert 1 <= len(first) < 12
     c = load_campaign(f)
     s = run_campaign(c, out, progress=False)
-    assert s.skipped == len(first) and s.executed == 4 - len(first)
+    assert s.skipped == len(first) and s.executed == 12 - len(first)
     rows = _rows(out)
     assert sorted(r["key"] for r in rows) == sorted(r.key for r in c.runs)  # complete, no duplicates
     for r in rows:  # the finished runs were not redone

@@ -8,7 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from ftgc_codegen.scenarios import scenario_names
+from ftgc_codegen.scenarios import SCENARIOS
+
+# the project's scenarios (tests elsewhere may register throw-away ones in this process)
+BUILTIN = sorted(n for n, s in SCENARIOS.items() if s.run.__module__.startswith("ftgc_codegen.scenarios."))
 
 ROOT = Path(__file__).resolve().parents[2]
 SHORT = {"ref-servo-step": 3.0, "b747-rate-doublets": 12.0, "b747-fpa-doublet": 8.0, "b747-approach": 20.0}
@@ -29,7 +32,7 @@ def _gtm_data_missing() -> str | None:
                                                   "T2_polynomial_aerodatabase.mat (github.com/nasa/GTM_DesignSim)")
 
 
-@pytest.mark.parametrize("name", scenario_names())
+@pytest.mark.parametrize("name", BUILTIN)
 def test_scenario_writes_timeseries_plots_and_metrics(name, tmp_path):
     if name.startswith("gtm-") and _gtm_data_missing():
         pytest.skip(_gtm_data_missing())
