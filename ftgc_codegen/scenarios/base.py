@@ -103,6 +103,9 @@ def write_outputs(s: Scenario, res: SimResult, out: Path, params: dict) -> list[
         fig = plt.figure(figsize=(7, 5))
         ax = fig.add_subplot(projection="3d")
         ax.plot(xs, ys, hs, label="aircraft")
+        # a lateral axis of at least +-2 % of the track, so roundoff-level offsets do not look like a zigzag
+        span = max(50.0, 0.02 * float(np.ptp(xs)), 1.2 * float(np.abs(ys).max()))
+        ax.set_ylim(-span, span)
         ax.set_xlabel("xe (m)")
         ax.set_ylabel("ye (m)")
         ax.set_zlabel("h (m)")
