@@ -61,6 +61,11 @@ def test_smoke_default_cluster_writes_results_and_maps(tmp_path: Path, capsys) -
     assert doc["runs_executed"] == 0 and doc["runs_skipped_done"] == 4
 
 
+def _default_sigint() -> None:
+    # a shell script's background jobs inherit SIGINT ignored (CI may run us that way): Ctrl-C must reach the CLI
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_interrupt_then_restart_skips_finished_runs(tmp_path: Path) -> None:
     """Interrupt a running campaign (SIGINT, as Ctrl-C) after its first run; the restart runs only the rest.
     12 runs of 120 s simulated (~1 s each on 2 workers) so the rest cannot finish before the signal lands."""
@@ -71,7 +76,7 @@ def test_interrupt_then_restart_skips_finished_runs(tmp_path: Path) -> None:
     env.pop("FTGC_DEBUG", None)
     proc = subprocess.Popen([sys.executable, "-m", "ftgc_codegen.cli", "campaign", str(f), "--out", str(out)],
                             cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=_default_sigint)
     lines: list[str] = []
     reader = threading.Thread(target=lambda: lines.extend(iter(lambda: proc.stderr.read(1), "")), daemon=True)
     reader.start()
