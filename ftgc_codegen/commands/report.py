@@ -13,9 +13,23 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=Path("out/report"), help="report folder (scenario outputs inside)")
     p.add_argument("--rerun", action="store_true", help="run every scenario again instead of reusing its outputs")
     p.add_argument("--only", nargs="*", metavar="NAME", help="only these scenarios")
+    p.add_argument("--gtm-data", metavar="PATH", type=Path,
+                   help="NASA's T2_polynomial_aerodatabase.mat, a folder holding it, or a GTM_DesignSim checkout "
+                        "(default: $FTGC_GTM_DATA); needed by the gtm-* scenarios")
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.gtm_data is not None:
+        import os
+
+        from models.gtm.data import find_path
+
+        if find_path(args.gtm_data) is None:
+            from ..errors import DataFileError
+
+            raise DataFileError(f"--gtm-data {args.gtm_data}: no T2_polynomial_aerodatabase.mat there; give the file, "
+                                "a folder holding it, or a GTM_DesignSim checkout (github.com/nasa/GTM_DesignSim)")
+        os.environ["FTGC_GTM_DATA"] = str(args.gtm_data)  # the scenarios resolve the data from here
     from ..errors import FtgcError
     from ..report import write_report
     from ..scenarios import scenario_names

@@ -30,10 +30,24 @@ def configure(p: argparse.ArgumentParser) -> None:
                    help="damage string for scenarios that take one, e.g. 'elevator=0.5@5, thrust=0.8, "
                         "rudder=stuck:2deg@3' (syntax: ftgc_codegen/aircraft/damage.py)")
     p.add_argument("--list", action="store_true", help="list scenarios")
+    p.add_argument("--gtm-data", metavar="PATH", type=Path,
+                   help="NASA's T2_polynomial_aerodatabase.mat, a folder holding it, or a GTM_DesignSim checkout "
+                        "(default: $FTGC_GTM_DATA); needed by the gtm-* scenarios")
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON document")
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.gtm_data is not None:
+        import os
+
+        from models.gtm.data import find_path
+
+        if find_path(args.gtm_data) is None:
+            from ..errors import DataFileError
+
+            raise DataFileError(f"--gtm-data {args.gtm_data}: no T2_polynomial_aerodatabase.mat there; give the file, "
+                                "a folder holding it, or a GTM_DesignSim checkout (github.com/nasa/GTM_DesignSim)")
+        os.environ["FTGC_GTM_DATA"] = str(args.gtm_data)  # the scenarios resolve the data from here
     from ..scenarios import get_scenario, scenario_names
     from ..scenarios.base import write_outputs
 

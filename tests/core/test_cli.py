@@ -44,6 +44,8 @@ def test_check_json_is_one_document_with_margins():
     (("sim", "nosuch"), "unknown scenario 'nosuch'; scenarios:"),
     (("sim", "ref-servo-step", "--duration", "-3"), "duration must be > 0 s"),
     (("frobnicate",), "invalid choice: 'frobnicate'"),
+    (("sim", "gtm-trim", "--gtm-data", "/nonexistent/gtm"), "--gtm-data /nonexistent/gtm: no "
+                                                             "T2_polynomial_aerodatabase.mat there"),
 ])
 def test_bad_arguments_give_one_line_and_nonzero_exit(args, message):
     p = cli(*args)
