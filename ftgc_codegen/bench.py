@@ -113,9 +113,13 @@ def main(argv=None):
         slycot = None
 
     dims = [(4, 3), (7, 3)]
-    builds = [("-O2", CFLAGS)]
+    # the shipped flags first (every figure); -O2 and, on request, -march=native for the C rows only
+    primary = next(f for f in CFLAGS if f.startswith("-O"))
+    builds = [(primary, CFLAGS)]
+    if primary != "-O2":
+        builds.append(("-O2", [f if f != primary else "-O2" for f in CFLAGS]))
     if args.native:
-        builds.append(("-O3 -march=native", [f if f != "-O2" else "-O3" for f in CFLAGS] + ["-march=native"]))
+        builds.append((f"{primary} -march=native", CFLAGS + ["-march=native"]))
     rows = []
     for label, flags in builds:
         extra = {f"bench_{prefix_for(n, m)}.c": BENCH_C.format(p=prefix_for(n, m), P=prefix_for(n, m).upper())
@@ -158,7 +162,7 @@ def main(argv=None):
                              f"iters mean {best[2].mean():.2f}, status<0: {bad}"))
             loop = min(fl(c(Aall), args.steps, c(Bf), c(Qf), c(Rf), ws.ptr) for _ in range(args.repeat)) / 1e3
             rows.append((label, n, m, "C warm (loop mean)", loop, loop, loop, ""))
-            if label != "-O2":
+            if label != primary:
                 continue
             # Python per call (warm)
             ws = s.new_ws()
@@ -320,7 +324,8 @@ def _write_readme_table(readme: Path, doc: dict) -> None:
     lines = [README_START, "", f"Measured by `make bench` on {m['cpu']}, {m['cores']} cores, load average "
              f"{m['loadavg'][0]} (medians; min-max in bench.json):", "",
              "| figure | n, m | median | target |", "|---|---|---|---|"]
-    targets = {("-O2", "C warm (per call)", 7): "<= 8 us", ("-O2", "Python warm (runtime style)", 7): "<= 12 us",
+    primary = next(f for f in CFLAGS if f.startswith("-O"))
+    targets = {(primary, "C warm (per call)", 7): "<= 8 us", (primary, "Python warm (runtime style)", 7): "<= 12 us",
                ("ratio", "scipy / C warm", 7): ">= 50x", ("ratio", "slycot / C warm", 7): ">= 5x",
                ("b747", "controller step per call [us]", 0): "<= 60 us",
                ("b747", "b747-approach wall [s]", 0): "<= 2 s", ("build", "all models from clean [s]", 0): "<= 120 s",

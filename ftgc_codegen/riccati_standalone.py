@@ -22,9 +22,10 @@ from pathlib import Path
 import jinja2
 import numpy as np
 
+from . import codegen
 from .paths import ROOT, TEMPLATES  # noqa: F401
 
-CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-shared", "-fPIC"]
+CFLAGS = [*codegen.CFLAGS, "-shared", "-fPIC"]  # the flags the generated Makefiles use
 
 STATUS = {
     0: "FTGC_OK",

@@ -143,9 +143,15 @@ def test_drifting_warm_start(lib, n, m):
                 its.append(ws.iterations)
                 sweeps.append(ws.chord_iterations)
                 full.append(ws.newton_iterations)
-        print(f"\nn={n} seq {seq}: warm Newton iterations mean {np.mean(its):.2f} max {max(its)}, "
-              f"refinement sweeps mean {np.mean(sweeps):.2f}, fresh factorisations mean {np.mean(full):.3f}")
-        assert np.mean(its) <= 3.0
+        print(f"\nn={n} seq {seq}: warm iterations mean {np.mean(its):.2f} max {max(its)}, "
+              f"chord solves mean {np.mean(sweeps):.2f}, fresh factorisations mean {np.mean(full):.3f}")
+        # a warm call is a few chord steps on the stored factorisation (each contracts by about the
+        # operator's drift since it was factorised, ~1e-2 here, from a starting residual ~1e-4 down to
+        # 1e-11) and at most one fresh factorisation, which is taken when the contraction degrades
+        assert np.mean(sweeps) <= 5.0
+        assert np.mean(full) <= 1.0
+        assert max(full) <= 1
+        assert max(its) <= 10
         assert ws.fallbacks == 0
 
 

@@ -27,7 +27,7 @@ extern "C" {
 #define B747_N_OUT 14
 #define B747_N_TEL 24
 #define B747_N_STAGES 4
-#define B747_SOURCE_HASH "b3d2fb55d3d69561ca1f02ce68359b940bec8f5a07e3a8296879b618a559f4a9"
+#define B747_SOURCE_HASH "8d525969ba4fe78b730f373f9167ce9eeddad511631cd96f45e7c9f226c98dd7"
 
 /* loop "speed": augmented state [Vt], inputs [throttle] */
 typedef struct {

@@ -9,13 +9,19 @@
  *    with s a power of two that equalises ||Q|| and ||G||.  Both scalings are
  *    exact in floating point; they are chosen at each cold start and reused by
  *    the warm starts that follow.
- *  - Warm start (ws->valid): Newton-Kleinman from the previous gain.  Each
- *    step solves (A-BK)^T X + X (A-BK) + Q + K^T R K = 0 as a dense linear
- *    system in the n(n+1)/2 unknowns of symmetric X (Gaussian elimination with
- *    partial pivoting).  The same factorisation also solves
+ *  - Newton-Kleinman step: solves (A-BK)^T X + X (A-BK) + Q + K^T R K = 0 as
+ *    a dense linear system in the n(n+1)/2 unknowns of symmetric X (Gaussian
+ *    elimination with partial pivoting).  The same factorisation also solves
  *    (A-BK)^T Y + Y (A-BK) + I = 0; Y > 0 (Cholesky) proves A-BK Hurwitz
- *    (Lyapunov), so a previous gain that does not stabilise the new A is
- *    detected in the first step and the cold start runs in the same call.
+ *    (Lyapunov).
+ *  - Warm start (ws->valid), from the previous P: chord iterations
+ *    P <- P + dP, (A-BKf)^T dP + dP (A-BKf) = -Res(P), with the factorisation
+ *    of the last fresh Newton step (gain Kf, kept across calls): one residual
+ *    and two triangular solves each, contracting by about the drift of the
+ *    operator since it was factorised.  When the contraction degrades a fresh
+ *    Newton step refactorises at the current gain (its Y > 0 also shows that
+ *    gain stabilising); if the chord still fails, full Newton; if a previous
+ *    gain does not stabilise the new A, the cold start runs in the same call.
  *  - Cold start: matrix sign function of H = [[A, -G], [-Q, -A^T]] (Newton
  *    iteration with determinant scaling, 2n x 2n Gauss-Jordan inverse), P from
  *    [W12; W22+I] P = -[W11+I; W21] by Householder least squares, then
@@ -23,7 +29,10 @@
  *  - Stability certificate of the returned gain K: the last Newton step used
  *    gain Ku and produced Y > 0 with (A-BKu)^T Y + Y (A-BKu) = -I.  With
  *    dK = K - Ku, (A-BK)^T Y + Y (A-BK) = -I - (E + E^T), E = Y B dK; if
- *    2 ||E||_F < 1 the right side is negative definite, so A-BK is Hurwitz.
+ *    2 ||E||_F < 1 the right side is negative definite, so A-BK is Hurwitz;
+ *    the test asks 2 ||E||_F <= 1/2, leaving half for the rounding of Y itself.
+ *    A cheaper certificate is tried first: P > 0 and
+ *    -((A-BK)^T P + P (A-BK)) > 0, both by Cholesky with rounding margins.
  *    If the certificate fails another Newton step is taken.
  *  - Acceptance: relative residual
  *      ||PA + A^T P - PGP + Q||_F / (||Q||_F + 2 ||PA||_F + ||PGP||_F) <= TOL
@@ -47,6 +56,8 @@
 #define MAX_NEWTON 10
 #define MAX_SIGN 60
 #define MAX_SWEEPS 8
+#define MAX_CHORD 8
+#define CHORD_RHO 0.01 /* refactorise when the chord contracts by less */
 #define EPS 2.220446049250313e-16
 
 typedef b747_inner_care_ws ws_t;
@@ -63,10 +74,17 @@ static int all_finite(const double *x, int len)
 /* Frobenius norm; rescaled only when the plain sum over/underflows. */
 static double fro(const double *x, int len)
 {
-    double amax = 0.0, s = 0.0, inv;
+    double amax = 0.0, s, s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0, inv;
     int i;
-    for (i = 0; i < len; i++)
-        s += x[i] * x[i];
+    for (i = 0; i + 3 < len; i += 4) { /* four chains: the sum is latency-bound otherwise */
+        s0 += x[i] * x[i];
+        s1 += x[i + 1] * x[i + 1];
+        s2 += x[i + 2] * x[i + 2];
+        s3 += x[i + 3] * x[i + 3];
+    }
+    for (; i < len; i++)
+        s0 += x[i] * x[i];
+    s = (s0 + s1) + (s2 + s3);
     if (s > 1e-280 && s < 1e280)
         return sqrt(s);
     for (i = 0; i < len; i++) {
@@ -90,14 +108,12 @@ static void mm(double *C, const double *A, const double *B, int r, int k, int c)
 {
     int i, j, p;
     for (j = 0; j < c; j++) {
-        double *cj = C + j * r;
-        for (i = 0; i < r; i++)
-            cj[i] = 0.0;
-        for (p = 0; p < k; p++) {
-            const double b = B[p + j * k];
-            const double *ap = A + p * r;
-            for (i = 0; i < r; i++)
-                cj[i] += ap[i] * b;
+        const double *bj = B + j * k;
+        for (i = 0; i < r; i++) { /* one register chain per entry: the entries overlap in the pipeline */
+            double t = 0.0;
+            for (p = 0; p < k; p++)
+                t += A[i + p * r] * bj[p];
+            C[i + j * r] = t;
         }
     }
 }
@@ -135,22 +151,63 @@ static int chol(const double *A, double *Lc, int m, double rtol)
 /* X <- (Lc Lc^T)^-1 X, X is m x nc column-major. */
 static void chol_solve(const double *Lc, double *X, int m, int nc)
 {
+    double dinv[M];
     int c, i, k;
+    for (i = 0; i < m; i++) /* m divisions instead of 2 m nc on the critical path */
+        dinv[i] = 1.0 / Lc[i + i * m];
     for (c = 0; c < nc; c++) {
         double *x = X + c * m;
         for (i = 0; i < m; i++) {
             double t = x[i];
             for (k = 0; k < i; k++)
                 t -= Lc[i + k * m] * x[k];
-            x[i] = t / Lc[i + i * m];
+            x[i] = t * dinv[i];
         }
         for (i = m - 1; i >= 0; i--) {
             double t = x[i];
             for (k = i + 1; k < m; k++)
                 t -= Lc[k + i * m] * x[k];
-            x[i] = t / Lc[i + i * m];
+            x[i] = t * dinv[i];
         }
     }
+}
+
+/* sum_k a[k] b[k] in four independent chains (the substitutions are latency-bound otherwise). */
+static inline double dot(const double *a, const double *b, int len)
+{
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int k;
+    for (k = 0; k + 3 < len; k += 4) {
+        s0 += a[k] * b[k];
+        s1 += a[k + 1] * b[k + 1];
+        s2 += a[k + 2] * b[k + 2];
+        s3 += a[k + 3] * b[k + 3];
+    }
+    for (; k < len; k++)
+        s0 += a[k] * b[k];
+    return (s0 + s1) + (s2 + s3);
+}
+
+/* tr(R) ||R^-1||_F for R = Lc Lc^T, with ||R^-1||_F <= ||Lc^-1||_F^2 (Lc^-1 by forward substitution). */
+static double tr_rinv(const double *R, const double *Lc)
+{
+    double Li[M * M], tr = 0.0, s = 0.0;
+    int i, j, k;
+    for (j = 0; j < M; j++) {
+        tr += R[j + j * M];
+        for (i = 0; i < M; i++) {
+            double t = (i == j) ? 1.0 : 0.0;
+            if (i < j) {
+                Li[i + j * M] = 0.0;
+                continue;
+            }
+            for (k = j; k < i; k++)
+                t -= Lc[i + k * M] * Li[k + j * M];
+            Li[i + j * M] = t / Lc[i + i * M];
+            s += Li[i + j * M] * Li[i + j * M];
+        }
+    }
+    return isfinite(s) ? tr * s : HUGE_VAL;
 }
 
 /* Packed index of X(i, j) = X(j, i). */
@@ -248,6 +305,8 @@ static int lyap_core(double *Mx, int *piv, const double *Ac, const double *C, do
                     Y[j + i * N] = t_;
                 }
         }
+    for (r = 0; r < LL; r++) /* column LL now keeps 1 / U(r, r) for lyap_resolve: no division on its critical path */
+        Mx[r * LW + LL] = 1.0 / Mx[r * LW + r];
     return 0;
 }
 
@@ -255,7 +314,7 @@ static int lyap_core(double *Mx, int *piv, const double *Ac, const double *C, do
  * right-hand side b (overwritten by the packed solution). */
 static void lyap_resolve(const double *Mx, const int *piv, double *b)
 {
-    int p, r, k;
+    int p, r;
     for (p = 0; p < LL; p++) {
         const int q = piv[p];
         if (q != p) {
@@ -264,19 +323,11 @@ static void lyap_resolve(const double *Mx, const int *piv, double *b)
             b[q] = t;
         }
     }
-    for (r = 1; r < LL; r++) {
-        const double *row = Mx + r * LW;
-        double t = b[r];
-        for (k = 0; k < r; k++)
-            t -= row[k] * b[k];
-        b[r] = t;
-    }
+    for (r = 1; r < LL; r++)
+        b[r] -= dot(Mx + r * LW, b, r);
     for (r = LL - 1; r >= 0; r--) {
         const double *row = Mx + r * LW;
-        double t = b[r];
-        for (k = r + 1; k < LL; k++)
-            t -= row[k] * b[k];
-        b[r] = t / row[r];
+        b[r] = (b[r] - dot(row + r + 1, b + r + 1, LL - r - 1)) * row[LL];
     }
 }
 
@@ -299,6 +350,7 @@ static double care_res(ws_t *w, const double *A, const double *B, const double *
             w->T3[i + j * N] = w->T1[i + j * N] + w->T1[j + i * N] - w->T2[i + j * N] + Q[i + j * N];
     num = fro(w->T3, N * N);
     den = fro(Q, N * N) + 2.0 * fro(w->T1, N * N) + fro(w->T2, N * N);
+    w->rden = den;
     if (!isfinite(num) || !isfinite(den))
         return HUGE_VAL;
     if (!(den > 0.0))
@@ -467,7 +519,9 @@ static int nk_step(ws_t *w, const double *Kin, double *Pout, double eta, int *nf
 }
 
 /* Certificate that As - Bs Kk is Hurwitz, given Y > 0 with
- * Acf^T Y + Y Acf = -I:  with E = Y (As - Bs Kk - Acf), 2 ||E||_F < 1. */
+ * Acf^T Y + Y Acf = -I:  with E = Y (As - Bs Kk - Acf), 2 ||E||_F < 1; asked
+ * with a factor 2 to spare, since Y carries its own Lyapunov residual (a
+ * margin-free test accepted a marginal loop at exactly 2 ||E||_F = 1, fuzz). */
 static int certify(ws_t *w)
 {
     int i;
@@ -475,7 +529,37 @@ static int certify(ws_t *w)
     for (i = 0; i < N * N; i++)
         w->T2[i] = w->As[i] - w->T2[i] - w->Acf[i];
     mm(w->T1, w->Y, w->T2, N, N, N);
-    return 2.0 * fro(w->T1, N * N) < 1.0;
+    return 2.0 * fro(w->T1, N * N) <= 0.5;
+}
+
+/* Lyapunov certificate that As - Bs Kk is Hurwitz from the solution itself,
+ * using T1 = Pk As, T2 = Pk Gs Pk (= Pk Bs Kk) left by care_res for Pk:
+ * W = -((As - Bs Kk)^T Pk + Pk (As - Bs Kk)) = -(T1 + T1^T) + 2 T2.
+ * Pk > 0 and W > 0 prove it (Lyapunov).  Both are tested by Cholesky after
+ * shifting by bounds on the rounding of W and of the factorisation, so the
+ * test holds for the exact matrices.  Needs Q + K^T R K > 0 in effect; the
+ * perturbation certificate and the fresh factorisation cover the rest. */
+static int certify_lyap(ws_t *w)
+{
+    const double g = (double)(N + M + 4) * EPS, gc = (double)((N + 1) * N) * EPS;
+    const double nP = fro(w->Pk, N * N), nK = fro(w->Kk, M * N);
+    double nW, tw, tp;
+    int i, j;
+    for (j = 0; j < N; j++)
+        for (i = 0; i < N; i++)
+            w->Rm[i + j * N] = -(w->T1[i + j * N] + w->T1[j + i * N]) + 2.0 * w->T2[i + j * N];
+    nW = fro(w->Rm, N * N);
+    tw = 4.0 * g * (nP * fro(w->As, N * N) + nP * fro(w->Bs, N * M) * nK + fro(w->Fm, N * M) * nK * (1.0 + w->rkap)) +
+         2.0 * gc * nW;
+    tp = 2.0 * gc * nP;
+    if (!isfinite(tw) || !isfinite(tp))
+        return 0;
+    memcpy(w->Xr, w->Pk, sizeof(w->Xr));
+    for (i = 0; i < N; i++) {
+        w->Rm[i + i * N] -= tw;
+        w->Xr[i + i * N] -= tp;
+    }
+    return chol(w->Rm, w->T3, N, 0.0) == 0 && chol(w->Xr, w->T3, N, 0.0) == 0;
 }
 
 /* Newton-Kleinman iteration in scaled coordinates from gain w->Kk (w->Pk
@@ -504,7 +588,7 @@ static int newton(ws_t *w, int *its, int *nfull, int *nsweep)
         memcpy(w->Pk, w->Pn, sizeof(w->Pk));
         conv = (res <= NEWTON_TOL) || (step <= STEP_TOL) ||
                (it >= 2 && res <= TOL && res > 0.5 * res_prev); /* stagnation at round-off */
-        cert = certify(w);
+        cert = (conv || it == MAX_NEWTON) && (certify_lyap(w) || certify(w));
         if (conv && cert)
             return 0;
         if (conv) {
@@ -520,6 +604,76 @@ static int newton(ws_t *w, int *its, int *nfull, int *nsweep)
     if (res <= TOL)
         return cert ? 0 : FTGC_ERR_NOT_STABILIZING;
     return FTGC_ERR_NO_CONVERGENCE;
+}
+
+/* Chord (simplified Newton) iteration for the warm start, in scaled
+ * coordinates from w->Pk:  P <- P + dP with Acf^T dP + dP Acf = -Res(P),
+ * Res(P) = As^T P + P As - P Gs P + Qs, using the factorisation of the
+ * closed-loop operator left by the last fresh Newton step (w->lyM, Acf).
+ * One iteration costs one residual and one pair of triangular solves; it
+ * contracts by about the relative change of the operator since that
+ * factorisation.  Returns 0 when converged and certified (w->Pk, w->Kk hold
+ * the solution), 1 when contraction is poor or the certificate fails (the
+ * caller refactorises), or a negative status. */
+static int chord(ws_t *w, int *its, int *nsweep)
+{
+    double r, r_prev = HUGE_VAL;
+    int it, i, j;
+    for (it = 0; it <= MAX_CHORD; it++) {
+        r = care_res(w, w->As, w->Bs, w->Qs, w->Rsc, w->Pk, w->Kn);
+        if (!isfinite(r) || !all_finite(w->Kn, M * N))
+            return FTGC_ERR_NO_CONVERGENCE;
+        if (r <= NEWTON_TOL || (it > 0 && r <= TOL && r > 0.5 * r_prev)) {
+            memcpy(w->Kk, w->Kn, sizeof(w->Kk));
+            return (certify_lyap(w) || certify(w)) ? 0 : 1;
+        }
+        /* the first step's ratio is mostly the quadratic term dP Gs dP, which a fresh
+         * factorisation would not remove; from the second on it measures the operator's drift,
+         * until round-off (r <= 1e-9) blurs it */
+        if (it == MAX_CHORD || (it == 1 && r > 0.5 * r_prev) || (it > 1 && r > CHORD_RHO * r_prev && r > 1e-9))
+            break;
+        r_prev = r;
+        for (j = 0; j < N; j++)
+            for (i = 0; i <= j; i++)
+                w->hb[sidx(i, j)] = -w->T3[i + j * N];
+        lyap_resolve(w->lyM, w->lypiv, w->hb);
+        for (j = 0; j < N; j++)
+            for (i = 0; i <= j; i++) {
+                const double dij = w->hb[sidx(i, j)];
+                w->Pk[i + j * N] += dij;
+                if (i != j)
+                    w->Pk[j + i * N] += dij;
+            }
+        ++*its;
+        ++*nsweep;
+    }
+    memcpy(w->Kk, w->Kn, sizeof(w->Kk)); /* the gain of the last iterate: the fresh Newton step starts there */
+    return 1;
+}
+
+/* Warm start from w->Pk, w->Kk: chord iterations; when they contract poorly
+ * one fresh Newton step (new factorisation at the current gain, Y > 0 proves
+ * that gain stabilising) and chord iterations again; then full Newton. */
+static int warm(ws_t *w, int *its, int *nfull, int *nsweep)
+{
+    int st = 1, pass, nits = 0;
+    for (pass = 0; pass < 2 && st == 1; pass++) {
+        if (pass > 0 || !w->lu_ok) {
+            w->lu_ok = 0;
+            if (nk_step(w, w->Kk, w->Pn, 1e-15, nfull, nsweep) != 0)
+                return FTGC_ERR_NOT_STABILIZING;
+            ++nits;
+            memcpy(w->Pk, w->Pn, sizeof(w->Pk));
+        }
+        st = chord(w, &nits, nsweep);
+    }
+    if (st == 1) {
+        st = newton(w, its, nfull, nsweep);
+        *its += nits;
+        return st;
+    }
+    *its = nits;
+    return st;
 }
 
 static double pow2_round(double x)
@@ -579,28 +733,38 @@ static void balance(ws_t *w, const double *A, const double *Q, const double *G)
 /* Scaled problem As = D^-1 A D, Bs = D^-1 B, Qs = D Q D / s, Rs = R / s. */
 static int setup_scaled(ws_t *w, const double *A, const double *B, const double *d, double s)
 {
+    double di[N];
+    const double si = 1.0 / s; /* powers of two: the reciprocals are exact */
     int i, j;
+    for (i = 0; i < N; i++)
+        di[i] = 1.0 / d[i];
     for (j = 0; j < N; j++)
         for (i = 0; i < N; i++) {
-            w->As[i + j * N] = A[i + j * N] * d[j] / d[i];
-            w->Qs[i + j * N] = w->Qo[i + j * N] * d[i] * d[j] / s;
+            w->As[i + j * N] = A[i + j * N] * d[j] * di[i];
+            w->Qs[i + j * N] = w->Qo[i + j * N] * d[i] * d[j] * si;
         }
     for (j = 0; j < M; j++)
         for (i = 0; i < N; i++)
-            w->Bs[i + j * N] = B[i + j * N] / d[i];
+            w->Bs[i + j * N] = B[i + j * N] * di[i];
     for (i = 0; i < M * M; i++)
-        w->Rs[i] = w->Ro[i] / s;
+        w->Rs[i] = w->Ro[i] * si;
     if (chol(w->Rs, w->Rsc, M, (double)M * EPS) != 0)
         return FTGC_ERR_R_NOT_PD;
-    /* Gs = Bs Rs^-1 Bs^T */
+    if (!all_finite(w->As, N * N) || !all_finite(w->Qs, N * N) || !all_finite(w->Bs, N * M))
+        return FTGC_ERR_NONFINITE;
+    return FTGC_OK;
+}
+
+/* Gs = Bs Rs^-1 Bs^T (only the cold start's Hamiltonian needs it). */
+static int setup_gs(ws_t *w)
+{
+    int i, j;
     for (i = 0; i < M; i++)
         for (j = 0; j < N; j++)
             w->RK[i + j * M] = w->Bs[j + i * N];
     chol_solve(w->Rsc, w->RK, M, N);
     mm(w->Gs, w->Bs, w->RK, N, M, N);
-    if (!all_finite(w->As, N * N) || !all_finite(w->Qs, N * N) || !all_finite(w->Gs, N * N))
-        return FTGC_ERR_NONFINITE;
-    return FTGC_OK;
+    return all_finite(w->Gs, N * N) ? FTGC_OK : FTGC_ERR_NONFINITE;
 }
 
 /* Inverse of w->Z into w->Zi by Gauss-Jordan with partial pivoting; log|det|. */
@@ -775,6 +939,25 @@ static int sign_to_p(ws_t *w)
     return all_finite(w->Pk, N * N) ? FTGC_OK : FTGC_ERR_NOT_STABILIZABLE;
 }
 
+/* First-order bound on the rounding error of the double residual just
+ * computed by care_res for P = w->Pt (T1 = PA, Fm = PB, Kn = K, rden), relative
+ * to its denominator: fl(PA) and fl(PB) err by at most g ||P|| ||A||, g ||P|| ||B||;
+ * the Cholesky solve for K is backward stable, (R + dR) K = (PB)^T with
+ * ||dR|| <= g ||Rc||_F^2 = g tr(R), so ||dK|| <= ||R^-1|| g tr(R) ||K|| (w->rkap = tr(R) ||R^-1||_F);
+ * the products and sums add g times the norms of their terms.  A factor 2
+ * covers the second-order terms.  When this bound is small the double
+ * residual is trusted; otherwise the long-double one decides. */
+static double res_bound(ws_t *w, const double *A, const double *B)
+{
+    const double g = (double)(N + M + 4) * EPS;
+    const double nP = fro(w->Pt, N * N), nPB = fro(w->Fm, N * M), nK = fro(w->Kn, M * N);
+    const double e = g * (2.0 * nP * fro(A, N * N) + nP * fro(B, N * M) * nK + nPB * nK * (1.0 + w->rkap) +
+                          fro(w->Qo, N * N));
+    if (!isfinite(e) || !(w->rden > 0.0))
+        return HUGE_VAL;
+    return 2.0 * e / w->rden;
+}
+
 /* Unscale w->Pk, w->Kk with (d, s) into w->Pt, w->Kt and check the residual
  * in the original coordinates. */
 static int finish(ws_t *w, const double *A, const double *B, const double *d, double s, double *res)
@@ -795,6 +978,8 @@ static int finish(ws_t *w, const double *A, const double *B, const double *d, do
     *res = care_res(w, A, B, w->Qo, w->Rc, w->Pt, w->Kn);
     if (!(*res <= TOL))
         return FTGC_ERR_RESIDUAL;
+    if (*res + res_bound(w, A, B) <= TOL)
+        return FTGC_OK; /* the double residual is accurate enough to decide */
     *res = care_res_exact(A, B, w->Qo, w->Ro, w->Pt);
     if (!(*res <= TOL))
         return FTGC_ERR_RESIDUAL;
@@ -864,6 +1049,7 @@ int b747_inner_care_step(const double *A, const double *B, const double *Q, cons
     rn = fro(w->Ro, M * M);
     if (!isfinite(rn) || asym > 1e-10 * rn || chol(w->Ro, w->Rc, M, (double)M * EPS) != 0)
         return reject(w, FTGC_ERR_R_NOT_PD);
+    w->rkap = tr_rinv(w->Ro, w->Rc);
 
     /* ---- warm start: Newton-Kleinman from the last valid gain ---- */
     if (w->valid) {
@@ -875,7 +1061,7 @@ int b747_inner_care_step(const double *A, const double *B, const double *Q, cons
                 for (i = 0; i < N; i++)
                     w->Pk[i + j * N] = w->P[i + j * N] * w->d[i] * w->d[j] / w->s;
             }
-            st = newton(w, &its, &w->newton_iterations, &w->chord_iterations);
+            st = warm(w, &its, &w->newton_iterations, &w->chord_iterations);
             w->iterations = its;
             if (st == FTGC_OK)
                 st = finish(w, A, B, w->d, w->s, &res);
@@ -897,6 +1083,8 @@ int b747_inner_care_step(const double *A, const double *B, const double *Q, cons
     mm(w->T2, B, w->Kn, N, M, N);
     balance(w, A, w->Qo, w->T2);
     st = setup_scaled(w, A, B, w->dw, w->sw);
+    if (st == FTGC_OK)
+        st = setup_gs(w);
     if (st != FTGC_OK)
         return reject(w, st);
     st = sign_fn(w, &its);
@@ -958,4 +1146,6 @@ int b747_inner_lyap(const double *A, const double *Q, double *X, b747_inner_care
 #undef MAX_NEWTON
 #undef MAX_SIGN
 #undef MAX_SWEEPS
+#undef MAX_CHORD
+#undef CHORD_RHO
 #undef EPS

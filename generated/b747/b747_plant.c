@@ -66,5 +66,5 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "b3d2fb55d3d69561ca1f02ce68359b940bec8f5a07e3a8296879b618a559f4a9";
+    return "8d525969ba4fe78b730f373f9167ce9eeddad511631cd96f45e7c9f226c98dd7";
 }

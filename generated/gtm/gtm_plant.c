@@ -70,5 +70,5 @@ long gtm_plant_ws_size(void)
 
 const char *gtm_plant_source_hash(void)
 {
-    return "5562617923b22f49abca0aebcc753a40b0d9056ead1787905c54f943c821d698";
+    return "716195af944dd35d9729ba23c7d15ac0d4f5a1340855a623fa9ad761c2657a12";
 }

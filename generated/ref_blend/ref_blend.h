@@ -24,7 +24,7 @@ extern "C" {
 #define REF_BLEND_N_OUT 2
 #define REF_BLEND_N_TEL 6
 #define REF_BLEND_N_STAGES 1
-#define REF_BLEND_SOURCE_HASH "405e536fe161d9b6f390258a848fe83dac3eb58dcf23dcd1f976bf667a1fb697"
+#define REF_BLEND_SOURCE_HASH "f04e13ac16f8329b78e476a17756eecd28040e510456f91a2b5143152b9d9c0f"
 
 /* loop "coupled": augmented state [x1, x2, x3], inputs [u1, u2] */
 typedef struct {

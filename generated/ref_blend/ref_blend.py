@@ -9,7 +9,7 @@ Outputs : u1, u2
 """
 
 MODEL = "ref_blend"
-SOURCE_HASH = "405e536fe161d9b6f390258a848fe83dac3eb58dcf23dcd1f976bf667a1fb697"
+SOURCE_HASH = "f04e13ac16f8329b78e476a17756eecd28040e510456f91a2b5143152b9d9c0f"
 DT = 0.01
 INPUTS = ['x1', 'x2', 'x3']
 OUTPUTS = ['u1', 'u2']

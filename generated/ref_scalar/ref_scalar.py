@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_scalar"
-SOURCE_HASH = "7534f1be59f01f1cc1a3251f92d8289fa653ffc14ff650179e8964e9a9be3e12"
+SOURCE_HASH = "a130494f5a1432def6c4346905a0f97b8b8bfaaa2904e3d87b8626e0a8c7ff62"
 DT = 0.001
 INPUTS = ['x']
 OUTPUTS = ['u']

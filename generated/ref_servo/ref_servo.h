@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SERVO_N_OUT 1
 #define REF_SERVO_N_TEL 6
 #define REF_SERVO_N_STAGES 1
-#define REF_SERVO_SOURCE_HASH "c4971cf7eee80fd7d835732afe5a565d1493c4031a6e2f6bff48640e39d0c9b2"
+#define REF_SERVO_SOURCE_HASH "0e5c32512e010e3985cafbc5d911b822358f0a102b021e94010e99f16fe905f7"
 
 /* loop "pitch": augmented state [int_theta, theta, q, z], inputs [u] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_servo"
-SOURCE_HASH = "c4971cf7eee80fd7d835732afe5a565d1493c4031a6e2f6bff48640e39d0c9b2"
+SOURCE_HASH = "0e5c32512e010e3985cafbc5d911b822358f0a102b021e94010e99f16fe905f7"
 DT = 0.005
 INPUTS = ['theta', 'q', 'ref_theta', 'd']
 OUTPUTS = ['u']

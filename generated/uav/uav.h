@@ -24,7 +24,7 @@ extern "C" {
 #define UAV_N_OUT 6
 #define UAV_N_TEL 6
 #define UAV_N_STAGES 1
-#define UAV_SOURCE_HASH "23c15b69e6dc1f00d254e857934fbced4254cd3791f72094e763d4c4b19609f1"
+#define UAV_SOURCE_HASH "9972952f8b421f1fe5b8845c6057e939f366a7b67bfbd0aebaf0abccfc8fcc12"
 
 /* loop "glide": augmented state [int_e_d, e_v, d_alpha, q, d_theta, e_d, z], inputs [d_throttle, d_elevator] */
 typedef struct {

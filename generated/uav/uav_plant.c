@@ -66,5 +66,5 @@ long uav_plant_ws_size(void)
 
 const char *uav_plant_source_hash(void)
 {
-    return "23c15b69e6dc1f00d254e857934fbced4254cd3791f72094e763d4c4b19609f1";
+    return "9972952f8b421f1fe5b8845c6057e939f366a7b67bfbd0aebaf0abccfc8fcc12";
 }

@@ -23,7 +23,7 @@ extern "C" {
 #define UAV_NDI_N_OUT 6
 #define UAV_NDI_N_TEL 0
 #define UAV_NDI_N_STAGES 0
-#define UAV_NDI_SOURCE_HASH "75bf0d99b7562bcf441df668d4cdb836f51f4d7ff80837cfb374151777571aaf"
+#define UAV_NDI_SOURCE_HASH "657532a0b46ba4e06968c2caff3ea434803eebb0bb229556d5c5361094208796"
 
 typedef struct {
     double stage_u[1];   /* outputs of all loops, in stage order (inputs to later stages) */

@@ -9,7 +9,7 @@ Outputs : throttle, elevator, e_gamma, elevator_raw, nu_q, nu_v
 """
 
 MODEL = "uav_ndi"
-SOURCE_HASH = "75bf0d99b7562bcf441df668d4cdb836f51f4d7ff80837cfb374151777571aaf"
+SOURCE_HASH = "657532a0b46ba4e06968c2caff3ea434803eebb0bb229556d5c5361094208796"
 DT = 0.01
 INPUTS = ['Vt', 'alpha', 'beta', 'phi', 'theta', 'psi', 'p', 'q', 'r', 'xe', 'ye', 'h', 't', 'traj_x_gs', 'traj_h0', 'traj_gamma_deg', 'traj_h_flare', 'traj_tau_flare', 'traj_V', 'damaged_target']
 OUTPUTS = ['throttle', 'elevator', 'e_gamma', 'elevator_raw', 'nu_q', 'nu_v']
