@@ -1,16 +1,20 @@
-"""Timing of the generated CARE solver (templates/riccati.*.j2).
+"""Benchmarks of SPEC "Performance" (ftgc-gen bench, make bench).
 
 For n = 4 and n = 7 (m = 3) a drifting sequence A_k (about 1e-3 relative
 change per step) is solved
   * inside C (a timing loop compiled only for this benchmark, clock_gettime
-    around every call): warm steps (Newton-Kleinman from the previous gain)
-    and cold steps (workspace re-initialised before every call),
-  * per call from Python through ctypes (warm),
+    around every call): warm steps (chord/Newton from the previous solution)
+    and cold steps (workspace re-initialised before every call), with the
+    shipped flags and with -O2 beside them,
+  * per call from Python through ctypes (warm), the harness's way and the
+    runtime's way (preallocated buffers, one foreign call),
   * with scipy.linalg.solve_continuous_are and slycot.sb02md on the same
-    sequence.
-Prints medians and min/max in microseconds.
+    sequence; the C residuals are recomputed in numpy.
+Then (unless --riccati-only) every model's build from clean and a no-op
+rebuild, the B747 controller step per call from Python in closed loop, and
+the b747-approach wall time.  Medians with min/max; machine and load printed.
 
-    ftgc-gen bench [--steps 400] [--native] [--out DIR]   (or: make bench)
+    ftgc-gen bench [--steps 400] [--native] [--out DIR] [--readme README.md]
 """
 
 from __future__ import annotations
@@ -78,7 +82,7 @@ double {p}_bench_loop(const double *As, int nsteps, const double *B, const doubl
 """
 
 
-def drifting_sequence(n, m, steps, seed, rel=1e-3):
+def drifting_sequence(n: int, m: int, steps: int, seed: int, rel: float = 1e-3) -> tuple:
     rng = np.random.default_rng(seed)
     A0 = rng.standard_normal((n, n))
     B = rng.standard_normal((n, m))
@@ -91,20 +95,16 @@ def drifting_sequence(n, m, steps, seed, rel=1e-3):
     return As, B, Q, R
 
 
-def stats(x):
+def stats(x) -> tuple[float, float, float]:
     x = np.asarray(x, dtype=float)
     return np.median(x), x.min(), x.max()
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> dict:
+    from .commands.bench import configure  # one definition of the options, shared with ftgc-gen bench
+
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--steps", type=int, default=400)
-    ap.add_argument("--repeat", type=int, default=5, help="repetitions of the C sequence (best median kept)")
-    ap.add_argument("--native", action="store_true", help="also build with -O3 -march=native")
-    ap.add_argument("--out", type=Path, help="write bench.json here")
-    ap.add_argument("--json", action="store_true", help="print one JSON document instead of the table")
-    ap.add_argument("--riccati-only", action="store_true", help="skip the controller, closed-loop and build figures")
-    ap.add_argument("--readme", type=Path, help="rewrite the measured-figures table of this README")
+    configure(ap)
     args = ap.parse_args(argv)
 
     try:
@@ -187,8 +187,8 @@ def main(argv=None):
                 fstep(ptrs[0], ptrs[1], ptrs[2], ptrs[3], wsp)
                 tq.append((time.perf_counter() - t0) * 1e6)
             rows.append((label, n, m, "Python warm (runtime style)", *stats(tq), "copy A + one foreign call"))
-            # scipy
-            tsc, dev = [], []
+            # scipy; the C solutions' residuals recomputed in numpy (independent of the solver's own check)
+            tsc, dev, cres, own = [], [], [], []
             ws = s.new_ws()
             for A in As:
                 t0 = time.perf_counter()
@@ -196,6 +196,10 @@ def main(argv=None):
                 tsc.append((time.perf_counter() - t0) * 1e6)
                 s.care(A, B, Q, R, ws)
                 dev.append(np.linalg.norm(ws.P - Ps) / np.linalg.norm(Ps))
+                cres.append(care_residual(A, B, Q, R, ws.P))
+                own.append(float(ws.residual))
+            rows.append((label, n, m, "C residual [rel]", *stats(cres),
+                         f"numpy recomputed over the sequence; solver's own max {max(own):.1e}"))
             rows.append(("python", n, m, "scipy solve_continuous_are", *stats(tsc),
                          f"max ||P-P_scipy||/||P_scipy|| {max(dev):.1e}"))
             if slycot is not None:
@@ -232,8 +236,10 @@ def main(argv=None):
     for label, n, m, what, med, lo, hi, note in rows:
         unit = _unit(label, what)
 
-        def f(v: float) -> str:
-            return f"{v:10.2f}" if np.isfinite(v) else f"{'':>10}"
+        def f(v: float, unit: str = unit) -> str:
+            if not np.isfinite(v):
+                return f"{'':>10}"
+            return f"{v:10.2e}" if unit == "rel" else f"{v:10.2f}"
 
         print(f"{label:<18} {n:>2} {m:>2}  {what:<28} {f(med)} {f(lo)} {f(hi)}  [{unit}] {note}")
     return doc
@@ -327,15 +333,19 @@ def _write_readme_table(readme: Path, doc: dict) -> None:
     primary = next(f for f in CFLAGS if f.startswith("-O"))
     targets = {(primary, "C warm (per call)", 7): "<= 8 us", (primary, "Python warm (runtime style)", 7): "<= 12 us",
                ("ratio", "scipy / C warm", 7): ">= 50x", ("ratio", "slycot / C warm", 7): ">= 5x",
+               (primary, "C residual [rel]", 4): "<= 1e-10", (primary, "C residual [rel]", 7): "<= 1e-10",
                ("b747", "controller step per call [us]", 0): "<= 60 us",
                ("b747", "b747-approach wall [s]", 0): "<= 2 s", ("build", "all models from clean [s]", 0): "<= 120 s",
                ("build", "no-op rebuild [s]", 0): "<= 2 s"}
     for r in doc["rows"]:
         if r["median"] is None or "loop mean" in r["what"] or r["build"] == "python":
             continue
-        unit = {"x": "x", "s": " s", "us": " us"}[r["unit"]]
         nm = f"{r['n']}, {r['m']}" if r["n"] else ""
         t = targets.get((r["build"], r["what"], r["n"]), "")
+        if r["unit"] == "rel":  # the worst case is the figure that matters
+            lines.append(f"| {r['build']} {r['what']} (max) | {nm} | {r['max']:.2g} | {t} |")
+            continue
+        unit = {"x": "x", "s": " s", "us": " us"}[r["unit"]]
         lines.append(f"| {r['build']} {r['what']} | {nm} | {r['median']:.3g}{unit} | {t} |")
     lines += ["", README_END]
     text = readme.read_text()
@@ -350,6 +360,8 @@ def _write_readme_table(readme: Path, doc: dict) -> None:
 def _unit(label: str, what: str) -> str:
     if label == "ratio":
         return "x"
+    if what.endswith("[rel]"):
+        return "rel"
     return "s" if what.endswith("[s]") else "us"
 
 

@@ -11,7 +11,7 @@ HELP = "benchmark the generated Riccati step against scipy and slycot on the sam
 def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--steps", type=int, default=400, help="length of the drifting sequence")
     p.add_argument("--repeat", type=int, default=5, help="repetitions of the C sequence (best median kept)")
-    p.add_argument("--native", action="store_true", help="also build with -O3 -march=native")
+    p.add_argument("--native", action="store_true", help="also build the C rows with -march=native")
     p.add_argument("--out", type=Path, help="write bench.json into this folder")
     p.add_argument("--json", action="store_true", help="print one JSON document")
     p.add_argument("--riccati-only", action="store_true", help="only the Riccati figures (no builds, no closed loop)")
