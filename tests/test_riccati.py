@@ -240,12 +240,44 @@ def ws2_finite(ws):
 
 def test_previous_gain_not_stabilizing_falls_back_to_cold(lib):
     s, ws, (A, B, Q, R) = _solved(lib)
-    A2 = A + 5.0 * np.eye(4) + 3.0 * np.random.default_rng(1).standard_normal((4, 4))
-    assert not is_hurwitz(A2 - B @ ws.K) or True
+    # shift A so that the previous closed loop A - B K has an eigenvalue at +0.5: the warm start must notice
+    shift = 0.5 - np.linalg.eigvals(A - B @ ws.K).real.max()
+    A2 = A + shift * np.eye(4)
+    assert not is_hurwitz(A2 - B @ ws.K)
     status = s.care(A2, B, Q, R, ws)
-    assert status in (0, 1)
+    assert status == 1 and ws.cold == 1
     assert care_residual(A2, B, Q, R, ws.P) <= TOL
     assert is_hurwitz(A2 - B @ ws.K)
+    Ps = sl.solve_continuous_are(A2, B, Q, R)
+    assert np.linalg.norm(ws.P - Ps) <= 1e-8 * np.linalg.norm(Ps)
+
+
+@pytest.mark.parametrize("rel", [1e-6, 1e-3, 1e-2, 1e-1, 0.3])
+def test_warm_start_after_a_jump(lib, rel):
+    """One step of relative size rel: small ones are chord steps on the kept factorisation, large ones make the
+    chord contract poorly and take a fresh Newton step (or the cold start); every result is the stabilizing
+    solution (scipy, independent)."""
+    n, m = 7, 3
+    rng = np.random.default_rng(int(-np.log10(rel) * 10))
+    s = lib.solver(n, m)
+    fresh = []
+    for trial in range(6):
+        A, B, Q, R = random_system(rng, n, m)
+        ws = s.new_ws()
+        assert s.care(A, B, Q, R, ws) == 1
+        E = rng.standard_normal((n, n))
+        A2 = A + rel * np.linalg.norm(A) * E / np.linalg.norm(E)
+        status = s.care(A2, B, Q, R, ws)
+        assert status in (0, 1), (trial, status)
+        assert care_residual(A2, B, Q, R, ws.P) <= TOL
+        assert is_hurwitz(A2 - B @ ws.K)
+        Ps = sl.solve_continuous_are(A2, B, Q, R)
+        assert np.linalg.norm(ws.P - Ps) <= 1e-7 * np.linalg.norm(Ps), (trial, rel)
+        fresh.append(ws.newton_iterations + 10 * ws.cold)
+    if rel <= 1e-3:
+        assert max(fresh) <= 1  # the factorisation of the cold start serves
+    if rel >= 0.1:
+        assert max(fresh) >= 1  # the chord alone cannot absorb a 10 % change
 
 
 def test_status_strings_compile(lib):
