@@ -27,7 +27,7 @@ extern "C" {
 #define B747_N_OUT 14
 #define B747_N_TEL 24
 #define B747_N_STAGES 4
-#define B747_SOURCE_HASH "8d525969ba4fe78b730f373f9167ce9eeddad511631cd96f45e7c9f226c98dd7"
+#define B747_SOURCE_HASH "4c441637c161cea49cc5346a4f95bdbab74802f320ab738ef057500392b94228"
 
 /* loop "speed": augmented state [Vt], inputs [throttle] */
 typedef struct {

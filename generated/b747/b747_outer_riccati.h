@@ -24,12 +24,12 @@ typedef struct {
     double P[B747_OUTER_N * B747_OUTER_N];   /* last accepted stabilizing solution: the warm start */
     double K[B747_OUTER_M * B747_OUTER_N];   /* last valid gain K = R^-1 B^T P, M x N column-major */
     int valid;                  /* 1 once P, K hold a valid solution */
-    int iterations;             /* Newton + sign iterations used by the last call */
+    int iterations;             /* chord + Newton + sign iterations used by the last call */
     int cold;                   /* 1 if the last call used the cold start */
     double residual;            /* relative CARE residual of the last accepted solution */
     long fallbacks;             /* number of calls that kept the last valid gain */
     int newton_iterations;      /* fresh factorisations of the Lyapunov operator in the last call */
-    int chord_iterations;       /* inner refinement sweeps of the Lyapunov solves with a reused factorisation */
+    int chord_iterations;       /* solves with a kept factorisation (chord steps, refinement sweeps) in the last call */
     int sign_iterations;        /* sign-function iterations of the last call */
     int status;                 /* status returned by the last call */
     double d[B747_OUTER_N];                /* state scaling (powers of 2) of the last accepted solution */
@@ -59,7 +59,7 @@ typedef struct {
 /* Zero the workspace: valid = 0, K = 0, scaling = 1. */
 void b747_outer_care_init(b747_outer_care_ws *ws);
 
-/* One solve.  Returns FTGC_OK (warm Newton converged), FTGC_OK_COLD, or a
+/* One solve.  Returns FTGC_OK (warm start converged), FTGC_OK_COLD, or a
  * negative FTGC_ERR_* code; on a negative code ws->P, ws->K are untouched
  * and ws->fallbacks is incremented.  Q is used through its symmetric part. */
 int b747_outer_care_step(const double *A, const double *B, const double *Q, const double *R,

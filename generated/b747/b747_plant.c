@@ -66,5 +66,5 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "8d525969ba4fe78b730f373f9167ce9eeddad511631cd96f45e7c9f226c98dd7";
+    return "4c441637c161cea49cc5346a4f95bdbab74802f320ab738ef057500392b94228";
 }

@@ -25,7 +25,7 @@ extern "C" {
 #define GTM_N_OUT 8
 #define GTM_N_TEL 12
 #define GTM_N_STAGES 2
-#define GTM_SOURCE_HASH "716195af944dd35d9729ba23c7d15ac0d4f5a1340855a623fa9ad761c2657a12"
+#define GTM_SOURCE_HASH "94e7149bde97cae48895acf6ac8d627712d18fb896ca1ea2437dd5097defacad"
 
 /* loop "sp": augmented state [int_dalpha, dalpha, q, z], inputs [de] */
 typedef struct {

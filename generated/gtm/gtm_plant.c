@@ -70,5 +70,5 @@ long gtm_plant_ws_size(void)
 
 const char *gtm_plant_source_hash(void)
 {
-    return "716195af944dd35d9729ba23c7d15ac0d4f5a1340855a623fa9ad761c2657a12";
+    return "94e7149bde97cae48895acf6ac8d627712d18fb896ca1ea2437dd5097defacad";
 }

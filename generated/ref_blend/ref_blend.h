@@ -24,7 +24,7 @@ extern "C" {
 #define REF_BLEND_N_OUT 2
 #define REF_BLEND_N_TEL 6
 #define REF_BLEND_N_STAGES 1
-#define REF_BLEND_SOURCE_HASH "f04e13ac16f8329b78e476a17756eecd28040e510456f91a2b5143152b9d9c0f"
+#define REF_BLEND_SOURCE_HASH "07b2d9576a90d674cdc8ce588af14697a1afbc5a513d537ce57de74c03e7767d"
 
 /* loop "coupled": augmented state [x1, x2, x3], inputs [u1, u2] */
 typedef struct {

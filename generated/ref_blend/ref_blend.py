@@ -9,7 +9,7 @@ Outputs : u1, u2
 """
 
 MODEL = "ref_blend"
-SOURCE_HASH = "f04e13ac16f8329b78e476a17756eecd28040e510456f91a2b5143152b9d9c0f"
+SOURCE_HASH = "07b2d9576a90d674cdc8ce588af14697a1afbc5a513d537ce57de74c03e7767d"
 DT = 0.01
 INPUTS = ['x1', 'x2', 'x3']
 OUTPUTS = ['u1', 'u2']

@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SCALAR_N_OUT 1
 #define REF_SCALAR_N_TEL 6
 #define REF_SCALAR_N_STAGES 1
-#define REF_SCALAR_SOURCE_HASH "a130494f5a1432def6c4346905a0f97b8b8bfaaa2904e3d87b8626e0a8c7ff62"
+#define REF_SCALAR_SOURCE_HASH "0e59e1aab9e1bfd4613a9598ab36ddf1de28f8d32de4a8e7affc191260826043"
 
 /* loop "cubic": augmented state [x], inputs [u] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_scalar"
-SOURCE_HASH = "a130494f5a1432def6c4346905a0f97b8b8bfaaa2904e3d87b8626e0a8c7ff62"
+SOURCE_HASH = "0e59e1aab9e1bfd4613a9598ab36ddf1de28f8d32de4a8e7affc191260826043"
 DT = 0.001
 INPUTS = ['x']
 OUTPUTS = ['u']

@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SERVO_N_OUT 1
 #define REF_SERVO_N_TEL 6
 #define REF_SERVO_N_STAGES 1
-#define REF_SERVO_SOURCE_HASH "0e5c32512e010e3985cafbc5d911b822358f0a102b021e94010e99f16fe905f7"
+#define REF_SERVO_SOURCE_HASH "cfe6ed6241b614078cc2f94657a272970b7f76fa2a235bf5446b3656ccd5921b"
 
 /* loop "pitch": augmented state [int_theta, theta, q, z], inputs [u] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_servo"
-SOURCE_HASH = "0e5c32512e010e3985cafbc5d911b822358f0a102b021e94010e99f16fe905f7"
+SOURCE_HASH = "cfe6ed6241b614078cc2f94657a272970b7f76fa2a235bf5446b3656ccd5921b"
 DT = 0.005
 INPUTS = ['theta', 'q', 'ref_theta', 'd']
 OUTPUTS = ['u']

@@ -24,7 +24,7 @@ extern "C" {
 #define UAV_N_OUT 6
 #define UAV_N_TEL 6
 #define UAV_N_STAGES 1
-#define UAV_SOURCE_HASH "9972952f8b421f1fe5b8845c6057e939f366a7b67bfbd0aebaf0abccfc8fcc12"
+#define UAV_SOURCE_HASH "3f94160110988148981eb6a1332f5390e175fcdb39d1d34909b2aa0c011a9d89"
 
 /* loop "glide": augmented state [int_e_d, e_v, d_alpha, q, d_theta, e_d, z], inputs [d_throttle, d_elevator] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : throttle, elevator, v_c, gamma_c, d_gamma, gamma_zem
 """
 
 MODEL = "uav"
-SOURCE_HASH = "9972952f8b421f1fe5b8845c6057e939f366a7b67bfbd0aebaf0abccfc8fcc12"
+SOURCE_HASH = "3f94160110988148981eb6a1332f5390e175fcdb39d1d34909b2aa0c011a9d89"
 DT = 0.01
 INPUTS = ['Vt', 'alpha', 'beta', 'phi', 'theta', 'psi', 'p', 'q', 'r', 'xe', 'ye', 'h', 't', 'traj_x_gs', 'traj_h0', 'traj_gamma_deg', 'traj_h_flare', 'traj_tau_flare', 'traj_V', 'damaged_target']
 OUTPUTS = ['throttle', 'elevator', 'v_c', 'gamma_c', 'd_gamma', 'gamma_zem']

@@ -66,5 +66,5 @@ long uav_plant_ws_size(void)
 
 const char *uav_plant_source_hash(void)
 {
-    return "9972952f8b421f1fe5b8845c6057e939f366a7b67bfbd0aebaf0abccfc8fcc12";
+    return "3f94160110988148981eb6a1332f5390e175fcdb39d1d34909b2aa0c011a9d89";
 }
