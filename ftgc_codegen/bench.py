@@ -82,6 +82,9 @@ double {p}_bench_loop(const double *As, int nsteps, const double *B, const doubl
 """
 
 
+PRIMARY_OPT = next(f for f in CFLAGS if f.startswith("-O"))  # the generated Makefiles' optimisation level
+
+
 def drifting_sequence(n: int, m: int, steps: int, seed: int, rel: float = 1e-3) -> tuple:
     rng = np.random.default_rng(seed)
     A0 = rng.standard_normal((n, n))
@@ -114,7 +117,7 @@ def main(argv: list[str] | None = None) -> dict:
 
     dims = [(4, 3), (7, 3)]
     # the shipped flags first (every figure); -O2 and, on request, -march=native for the C rows only
-    primary = next(f for f in CFLAGS if f.startswith("-O"))
+    primary = PRIMARY_OPT
     builds = [(primary, CFLAGS)]
     if primary != "-O2":
         builds.append(("-O2", [f if f != primary else "-O2" for f in CFLAGS]))
@@ -330,7 +333,7 @@ def _write_readme_table(readme: Path, doc: dict) -> None:
     lines = [README_START, "", f"Measured by `make bench` on {m['cpu']}, {m['cores']} cores, load average "
              f"{m['loadavg'][0]} (medians; min-max in bench.json):", "",
              "| figure | n, m | median | target |", "|---|---|---|---|"]
-    primary = next(f for f in CFLAGS if f.startswith("-O"))
+    primary = PRIMARY_OPT
     targets = {(primary, "C warm (per call)", 7): "<= 8 us", (primary, "Python warm (runtime style)", 7): "<= 12 us",
                ("ratio", "scipy / C warm", 7): ">= 50x", ("ratio", "slycot / C warm", 7): ">= 5x",
                (primary, "C residual [rel]", 4): "<= 1e-10", (primary, "C residual [rel]", 7): "<= 1e-10",

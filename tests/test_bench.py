@@ -13,9 +13,8 @@ from pathlib import Path
 import pytest
 
 from ftgc_codegen import bench
-from ftgc_codegen.codegen import CFLAGS
 
-PRIMARY = next(f for f in CFLAGS if f.startswith("-O"))
+PRIMARY = bench.PRIMARY_OPT
 
 
 def bench_has_slycot() -> bool:

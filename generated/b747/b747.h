@@ -27,7 +27,7 @@ extern "C" {
 #define B747_N_OUT 14
 #define B747_N_TEL 24
 #define B747_N_STAGES 4
-#define B747_SOURCE_HASH "4c441637c161cea49cc5346a4f95bdbab74802f320ab738ef057500392b94228"
+#define B747_SOURCE_HASH "b7b532575a267b02d091746c7f8f2c8a07f0301f204f44d04281506fa6918026"
 
 /* loop "speed": augmented state [Vt], inputs [throttle] */
 typedef struct {

@@ -36,7 +36,7 @@ typedef struct {
     double s;                   /* scalar Riccati scaling (power of 2) of the last accepted solution */
     /* ---- scratch (private) ---- */
     double dw[B747_INNER_N], sw;
-    double rden, rkap;          /* denominator of the last residual; tr(R) ||R^-1||_F (rounding bound) */
+    double rkap;                /* tr(R) ||R^-1||_F of this call's R (rounding bounds) */
     double Qo[B747_INNER_N * B747_INNER_N], Ro[B747_INNER_M * B747_INNER_M], Rc[B747_INNER_M * B747_INNER_M];
     double As[B747_INNER_N * B747_INNER_N], Bs[B747_INNER_N * B747_INNER_M], Qs[B747_INNER_N * B747_INNER_N];
     double Rs[B747_INNER_M * B747_INNER_M], Rsc[B747_INNER_M * B747_INNER_M], Gs[B747_INNER_N * B747_INNER_N];

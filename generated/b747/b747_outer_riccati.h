@@ -36,7 +36,7 @@ typedef struct {
     double s;                   /* scalar Riccati scaling (power of 2) of the last accepted solution */
     /* ---- scratch (private) ---- */
     double dw[B747_OUTER_N], sw;
-    double rden, rkap;          /* denominator of the last residual; tr(R) ||R^-1||_F (rounding bound) */
+    double rkap;                /* tr(R) ||R^-1||_F of this call's R (rounding bounds) */
     double Qo[B747_OUTER_N * B747_OUTER_N], Ro[B747_OUTER_M * B747_OUTER_M], Rc[B747_OUTER_M * B747_OUTER_M];
     double As[B747_OUTER_N * B747_OUTER_N], Bs[B747_OUTER_N * B747_OUTER_M], Qs[B747_OUTER_N * B747_OUTER_N];
     double Rs[B747_OUTER_M * B747_OUTER_M], Rsc[B747_OUTER_M * B747_OUTER_M], Gs[B747_OUTER_N * B747_OUTER_N];

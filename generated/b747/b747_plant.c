@@ -66,5 +66,5 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "4c441637c161cea49cc5346a4f95bdbab74802f320ab738ef057500392b94228";
+    return "b7b532575a267b02d091746c7f8f2c8a07f0301f204f44d04281506fa6918026";
 }

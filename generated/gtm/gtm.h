@@ -25,7 +25,7 @@ extern "C" {
 #define GTM_N_OUT 8
 #define GTM_N_TEL 12
 #define GTM_N_STAGES 2
-#define GTM_SOURCE_HASH "94e7149bde97cae48895acf6ac8d627712d18fb896ca1ea2437dd5097defacad"
+#define GTM_SOURCE_HASH "119c940ba9c98c23bc5370a7c0fc09d75c904a21a821834b2044cf4810756d08"
 
 /* loop "sp": augmented state [int_dalpha, dalpha, q, z], inputs [de] */
 typedef struct {

@@ -70,5 +70,5 @@ long gtm_plant_ws_size(void)
 
 const char *gtm_plant_source_hash(void)
 {
-    return "94e7149bde97cae48895acf6ac8d627712d18fb896ca1ea2437dd5097defacad";
+    return "119c940ba9c98c23bc5370a7c0fc09d75c904a21a821834b2044cf4810756d08";
 }

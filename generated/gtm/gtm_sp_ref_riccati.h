@@ -36,7 +36,7 @@ typedef struct {
     double s;                   /* scalar Riccati scaling (power of 2) of the last accepted solution */
     /* ---- scratch (private) ---- */
     double dw[GTM_SP_REF_N], sw;
-    double rden, rkap;          /* denominator of the last residual; tr(R) ||R^-1||_F (rounding bound) */
+    double rkap;                /* tr(R) ||R^-1||_F of this call's R (rounding bounds) */
     double Qo[GTM_SP_REF_N * GTM_SP_REF_N], Ro[GTM_SP_REF_M * GTM_SP_REF_M], Rc[GTM_SP_REF_M * GTM_SP_REF_M];
     double As[GTM_SP_REF_N * GTM_SP_REF_N], Bs[GTM_SP_REF_N * GTM_SP_REF_M], Qs[GTM_SP_REF_N * GTM_SP_REF_N];
     double Rs[GTM_SP_REF_M * GTM_SP_REF_M], Rsc[GTM_SP_REF_M * GTM_SP_REF_M], Gs[GTM_SP_REF_N * GTM_SP_REF_N];

@@ -59,6 +59,7 @@
 #define MAX_CHORD 8
 #define CHORD_RHO 0.01 /* refactorise when the chord contracts by less */
 #define EPS 2.220446049250313e-16
+#define GAMMA ((double)(N + M + 4) * EPS) /* rounding unit of the n- and m-term inner products, with slack */
 
 typedef gtm_sp_care_ws ws_t;
 
@@ -331,10 +332,28 @@ static void lyap_resolve(const double *Mx, const int *piv, double *b)
     }
 }
 
+/* X <- X + dX with Acf^T dX + dX Acf = -Rs (Rs symmetric), by the kept
+ * factorisation: a refinement sweep of a Lyapunov solve, or a chord step. */
+static void lyap_correct(ws_t *w, const double *Rs, double *X)
+{
+    int i, j;
+    for (j = 0; j < N; j++)
+        for (i = 0; i <= j; i++)
+            w->hb[sidx(i, j)] = -Rs[i + j * N];
+    lyap_resolve(w->lyM, w->lypiv, w->hb);
+    for (j = 0; j < N; j++)
+        for (i = 0; i <= j; i++) {
+            const double dij = w->hb[sidx(i, j)];
+            X[i + j * N] += dij;
+            if (i != j)
+                X[j + i * N] += dij;
+        }
+}
+
 /* Relative CARE residual of symmetric P for (A, B, Q, R = Rc Rc^T); also
  * returns K = R^-1 B^T P.  Uses T1, T2, T3, Fm. */
 static double care_res(ws_t *w, const double *A, const double *B, const double *Q,
-                       const double *Rc, const double *P, double *K)
+                       const double *Rc, const double *P, double *K, double *den_out)
 {
     int i, j;
     double num, den;
@@ -350,7 +369,8 @@ static double care_res(ws_t *w, const double *A, const double *B, const double *
             w->T3[i + j * N] = w->T1[i + j * N] + w->T1[j + i * N] - w->T2[i + j * N] + Q[i + j * N];
     num = fro(w->T3, N * N);
     den = fro(Q, N * N) + 2.0 * fro(w->T1, N * N) + fro(w->T2, N * N);
-    w->rden = den;
+    if (den_out != NULL)
+        *den_out = den;
     if (!isfinite(num) || !isfinite(den))
         return HUGE_VAL;
     if (!(den > 0.0))
@@ -491,17 +511,7 @@ static int nk_step(ws_t *w, const double *Kin, double *Pout, double eta, int *nf
             if (k == MAX_SWEEPS || (k > 0 && r > 0.1 * r_prev))
                 break; /* poor contraction: factorise afresh */
             r_prev = r;
-            for (j = 0; j < N; j++)
-                for (i = 0; i <= j; i++)
-                    w->hb[sidx(i, j)] = -w->Rm[i + j * N];
-            lyap_resolve(w->lyM, w->lypiv, w->hb);
-            for (j = 0; j < N; j++)
-                for (i = 0; i <= j; i++) {
-                    const double dij = w->hb[sidx(i, j)];
-                    w->Xr[i + j * N] += dij;
-                    if (i != j)
-                        w->Xr[j + i * N] += dij;
-                }
+            lyap_correct(w, w->Rm, w->Xr);
             ++*nsweep;
         }
     }
@@ -532,6 +542,19 @@ static int certify(ws_t *w)
     return 2.0 * fro(w->T1, N * N) <= 0.5;
 }
 
+/* First-order bounds on the rounding of the terms care_res just formed for
+ * P (its Fm = P B and gain K): fl(PA) errs by at most *eA = g ||P|| ||A||;
+ * fl(P G P) = fl(PB) K by at most *eG = g (||P|| ||B|| + ||PB|| (1 + rkap)) ||K||,
+ * where the Cholesky solve for K is backward stable, (R + dR) K = (PB)^T with
+ * ||dR|| <= g ||Rc||_F^2 = g tr(R), so ||dK|| <= g tr(R) ||R^-1|| ||K|| (rkap = tr(R) ||R^-1||_F). */
+static void round_terms(const ws_t *w, const double *P, const double *A, const double *B, const double *K,
+                        double *eA, double *eG)
+{
+    const double nP = fro(P, N * N), nK = fro(K, M * N);
+    *eA = GAMMA * nP * fro(A, N * N);
+    *eG = GAMMA * (nP * fro(B, N * M) + fro(w->Fm, N * M) * (1.0 + w->rkap)) * nK;
+}
+
 /* Lyapunov certificate that As - Bs Kk is Hurwitz from the solution itself,
  * using T1 = Pk As, T2 = Pk Gs Pk (= Pk Bs Kk) left by care_res for Pk:
  * W = -((As - Bs Kk)^T Pk + Pk (As - Bs Kk)) = -(T1 + T1^T) + 2 T2.
@@ -541,17 +564,15 @@ static int certify(ws_t *w)
  * perturbation certificate and the fresh factorisation cover the rest. */
 static int certify_lyap(ws_t *w)
 {
-    const double g = (double)(N + M + 4) * EPS, gc = (double)((N + 1) * N) * EPS;
-    const double nP = fro(w->Pk, N * N), nK = fro(w->Kk, M * N);
-    double nW, tw, tp;
+    const double gc = (double)((N + 1) * N) * EPS; /* Cholesky's backward error */
+    double eA, eG, tw, tp;
     int i, j;
+    round_terms(w, w->Pk, w->As, w->Bs, w->Kk, &eA, &eG);
     for (j = 0; j < N; j++)
         for (i = 0; i < N; i++)
             w->Rm[i + j * N] = -(w->T1[i + j * N] + w->T1[j + i * N]) + 2.0 * w->T2[i + j * N];
-    nW = fro(w->Rm, N * N);
-    tw = 4.0 * g * (nP * fro(w->As, N * N) + nP * fro(w->Bs, N * M) * nK + fro(w->Fm, N * M) * nK * (1.0 + w->rkap)) +
-         2.0 * gc * nW;
-    tp = 2.0 * gc * nP;
+    tw = 2.0 * (2.0 * eA + 2.0 * eG) + 2.0 * gc * fro(w->Rm, N * N); /* W = -(T1 + T1^T) + 2 T2; factor 2 to spare */
+    tp = 2.0 * gc * fro(w->Pk, N * N);
     if (!isfinite(tw) || !isfinite(tp))
         return 0;
     memcpy(w->Xr, w->Pk, sizeof(w->Xr));
@@ -576,7 +597,7 @@ static int newton(ws_t *w, int *its, int *nfull, int *nsweep)
         *its = it;
         if (nk_step(w, w->Kk, w->Pn, 1e-15, nfull, nsweep) != 0)
             return FTGC_ERR_NOT_STABILIZING;
-        res = care_res(w, w->As, w->Bs, w->Qs, w->Rsc, w->Pn, w->Kn);
+        res = care_res(w, w->As, w->Bs, w->Qs, w->Rsc, w->Pn, w->Kn, NULL);
         if (!isfinite(res) || !all_finite(w->Kn, M * N))
             return FTGC_ERR_NO_CONVERGENCE;
         for (i = 0; i < N * N; i++)
@@ -618,9 +639,9 @@ static int newton(ws_t *w, int *its, int *nfull, int *nsweep)
 static int chord(ws_t *w, int *its, int *nsweep)
 {
     double r, r_prev = HUGE_VAL;
-    int it, i, j;
+    int it;
     for (it = 0; it <= MAX_CHORD; it++) {
-        r = care_res(w, w->As, w->Bs, w->Qs, w->Rsc, w->Pk, w->Kn);
+        r = care_res(w, w->As, w->Bs, w->Qs, w->Rsc, w->Pk, w->Kn, NULL);
         if (!isfinite(r) || !all_finite(w->Kn, M * N))
             return FTGC_ERR_NO_CONVERGENCE;
         if (r <= NEWTON_TOL || (it > 0 && r <= TOL && r > 0.5 * r_prev)) {
@@ -633,17 +654,7 @@ static int chord(ws_t *w, int *its, int *nsweep)
         if (it == MAX_CHORD || (it == 1 && r > 0.5 * r_prev) || (it > 1 && r > CHORD_RHO * r_prev && r > 1e-9))
             break;
         r_prev = r;
-        for (j = 0; j < N; j++)
-            for (i = 0; i <= j; i++)
-                w->hb[sidx(i, j)] = -w->T3[i + j * N];
-        lyap_resolve(w->lyM, w->lypiv, w->hb);
-        for (j = 0; j < N; j++)
-            for (i = 0; i <= j; i++) {
-                const double dij = w->hb[sidx(i, j)];
-                w->Pk[i + j * N] += dij;
-                if (i != j)
-                    w->Pk[j + i * N] += dij;
-            }
+        lyap_correct(w, w->T3, w->Pk);
         ++*its;
         ++*nsweep;
     }
@@ -939,29 +950,26 @@ static int sign_to_p(ws_t *w)
     return all_finite(w->Pk, N * N) ? FTGC_OK : FTGC_ERR_NOT_STABILIZABLE;
 }
 
-/* First-order bound on the rounding error of the double residual just
- * computed by care_res for P = w->Pt (T1 = PA, Fm = PB, Kn = K, rden), relative
- * to its denominator: fl(PA) and fl(PB) err by at most g ||P|| ||A||, g ||P|| ||B||;
- * the Cholesky solve for K is backward stable, (R + dR) K = (PB)^T with
- * ||dR|| <= g ||Rc||_F^2 = g tr(R), so ||dK|| <= ||R^-1|| g tr(R) ||K|| (w->rkap = tr(R) ||R^-1||_F);
- * the products and sums add g times the norms of their terms.  A factor 2
- * covers the second-order terms.  When this bound is small the double
- * residual is trusted; otherwise the long-double one decides. */
-static double res_bound(ws_t *w, const double *A, const double *B)
+/* Bound on the rounding error of the double residual care_res just computed
+ * for P = w->Pt (gain w->Kn, denominator den), relative to den: the terms'
+ * bounds (round_terms; PA enters twice) plus g ||Q|| for the sum, with a
+ * factor 2 for the second-order terms.  When it is small the double residual
+ * is trusted; otherwise the long-double one decides. */
+static double res_bound(const ws_t *w, const double *A, const double *B, double den)
 {
-    const double g = (double)(N + M + 4) * EPS;
-    const double nP = fro(w->Pt, N * N), nPB = fro(w->Fm, N * M), nK = fro(w->Kn, M * N);
-    const double e = g * (2.0 * nP * fro(A, N * N) + nP * fro(B, N * M) * nK + nPB * nK * (1.0 + w->rkap) +
-                          fro(w->Qo, N * N));
-    if (!isfinite(e) || !(w->rden > 0.0))
+    double eA, eG, e;
+    round_terms(w, w->Pt, A, B, w->Kn, &eA, &eG);
+    e = 2.0 * eA + eG + GAMMA * fro(w->Qo, N * N);
+    if (!isfinite(e) || !(den > 0.0))
         return HUGE_VAL;
-    return 2.0 * e / w->rden;
+    return 2.0 * e / den;
 }
 
 /* Unscale w->Pk, w->Kk with (d, s) into w->Pt, w->Kt and check the residual
  * in the original coordinates. */
 static int finish(ws_t *w, const double *A, const double *B, const double *d, double s, double *res)
 {
+    double den;
     int i, j;
     for (j = 0; j < N; j++)
         for (i = 0; i <= j; i++)
@@ -975,10 +983,10 @@ static int finish(ws_t *w, const double *A, const double *B, const double *d, do
             w->Kt[i + j * M] = w->Kk[i + j * M] / d[j];
     if (!all_finite(w->Pt, N * N) || !all_finite(w->Kt, M * N))
         return FTGC_ERR_RESIDUAL;
-    *res = care_res(w, A, B, w->Qo, w->Rc, w->Pt, w->Kn);
+    *res = care_res(w, A, B, w->Qo, w->Rc, w->Pt, w->Kn, &den);
     if (!(*res <= TOL))
         return FTGC_ERR_RESIDUAL;
-    if (*res + res_bound(w, A, B) <= TOL)
+    if (*res + res_bound(w, A, B, den) <= TOL)
         return FTGC_OK; /* the double residual is accurate enough to decide */
     *res = care_res_exact(A, B, w->Qo, w->Ro, w->Pt);
     if (!(*res <= TOL))
@@ -1094,7 +1102,7 @@ int gtm_sp_care_step(const double *A, const double *B, const double *Q, const do
         st = sign_to_p(w);
     if (st != FTGC_OK)
         return reject(w, st);
-    (void)care_res(w, w->As, w->Bs, w->Qs, w->Rsc, w->Pk, w->Kk);
+    (void)care_res(w, w->As, w->Bs, w->Qs, w->Rsc, w->Pk, w->Kk, NULL);
     if (!all_finite(w->Kk, M * N))
         return reject(w, FTGC_ERR_NOT_STABILIZABLE);
     its = 0;
@@ -1149,3 +1157,4 @@ int gtm_sp_lyap(const double *A, const double *Q, double *X, gtm_sp_care_ws *ws)
 #undef MAX_CHORD
 #undef CHORD_RHO
 #undef EPS
+#undef GAMMA

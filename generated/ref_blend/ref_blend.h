@@ -24,7 +24,7 @@ extern "C" {
 #define REF_BLEND_N_OUT 2
 #define REF_BLEND_N_TEL 6
 #define REF_BLEND_N_STAGES 1
-#define REF_BLEND_SOURCE_HASH "07b2d9576a90d674cdc8ce588af14697a1afbc5a513d537ce57de74c03e7767d"
+#define REF_BLEND_SOURCE_HASH "0fc60b46e836f54c68fca45a9b6331a6bfb6c9fac713914e5ee915aa699ba90c"
 
 /* loop "coupled": augmented state [x1, x2, x3], inputs [u1, u2] */
 typedef struct {

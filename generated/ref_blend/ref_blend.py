@@ -9,7 +9,7 @@ Outputs : u1, u2
 """
 
 MODEL = "ref_blend"
-SOURCE_HASH = "07b2d9576a90d674cdc8ce588af14697a1afbc5a513d537ce57de74c03e7767d"
+SOURCE_HASH = "0fc60b46e836f54c68fca45a9b6331a6bfb6c9fac713914e5ee915aa699ba90c"
 DT = 0.01
 INPUTS = ['x1', 'x2', 'x3']
 OUTPUTS = ['u1', 'u2']

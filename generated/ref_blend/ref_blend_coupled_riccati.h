@@ -36,7 +36,7 @@ typedef struct {
     double s;                   /* scalar Riccati scaling (power of 2) of the last accepted solution */
     /* ---- scratch (private) ---- */
     double dw[REF_BLEND_COUPLED_N], sw;
-    double rden, rkap;          /* denominator of the last residual; tr(R) ||R^-1||_F (rounding bound) */
+    double rkap;                /* tr(R) ||R^-1||_F of this call's R (rounding bounds) */
     double Qo[REF_BLEND_COUPLED_N * REF_BLEND_COUPLED_N], Ro[REF_BLEND_COUPLED_M * REF_BLEND_COUPLED_M], Rc[REF_BLEND_COUPLED_M * REF_BLEND_COUPLED_M];
     double As[REF_BLEND_COUPLED_N * REF_BLEND_COUPLED_N], Bs[REF_BLEND_COUPLED_N * REF_BLEND_COUPLED_M], Qs[REF_BLEND_COUPLED_N * REF_BLEND_COUPLED_N];
     double Rs[REF_BLEND_COUPLED_M * REF_BLEND_COUPLED_M], Rsc[REF_BLEND_COUPLED_M * REF_BLEND_COUPLED_M], Gs[REF_BLEND_COUPLED_N * REF_BLEND_COUPLED_N];

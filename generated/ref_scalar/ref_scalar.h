@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SCALAR_N_OUT 1
 #define REF_SCALAR_N_TEL 6
 #define REF_SCALAR_N_STAGES 1
-#define REF_SCALAR_SOURCE_HASH "0e59e1aab9e1bfd4613a9598ab36ddf1de28f8d32de4a8e7affc191260826043"
+#define REF_SCALAR_SOURCE_HASH "410ba0390d1695a88a71e8ed150dd053639416d75418e8c91dd686d585f2896f"
 
 /* loop "cubic": augmented state [x], inputs [u] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_scalar"
-SOURCE_HASH = "0e59e1aab9e1bfd4613a9598ab36ddf1de28f8d32de4a8e7affc191260826043"
+SOURCE_HASH = "410ba0390d1695a88a71e8ed150dd053639416d75418e8c91dd686d585f2896f"
 DT = 0.001
 INPUTS = ['x']
 OUTPUTS = ['u']

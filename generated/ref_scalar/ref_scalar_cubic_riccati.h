@@ -36,7 +36,7 @@ typedef struct {
     double s;                   /* scalar Riccati scaling (power of 2) of the last accepted solution */
     /* ---- scratch (private) ---- */
     double dw[REF_SCALAR_CUBIC_N], sw;
-    double rden, rkap;          /* denominator of the last residual; tr(R) ||R^-1||_F (rounding bound) */
+    double rkap;                /* tr(R) ||R^-1||_F of this call's R (rounding bounds) */
     double Qo[REF_SCALAR_CUBIC_N * REF_SCALAR_CUBIC_N], Ro[REF_SCALAR_CUBIC_M * REF_SCALAR_CUBIC_M], Rc[REF_SCALAR_CUBIC_M * REF_SCALAR_CUBIC_M];
     double As[REF_SCALAR_CUBIC_N * REF_SCALAR_CUBIC_N], Bs[REF_SCALAR_CUBIC_N * REF_SCALAR_CUBIC_M], Qs[REF_SCALAR_CUBIC_N * REF_SCALAR_CUBIC_N];
     double Rs[REF_SCALAR_CUBIC_M * REF_SCALAR_CUBIC_M], Rsc[REF_SCALAR_CUBIC_M * REF_SCALAR_CUBIC_M], Gs[REF_SCALAR_CUBIC_N * REF_SCALAR_CUBIC_N];

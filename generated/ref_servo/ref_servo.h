@@ -24,7 +24,7 @@ extern "C" {
 #define REF_SERVO_N_OUT 1
 #define REF_SERVO_N_TEL 6
 #define REF_SERVO_N_STAGES 1
-#define REF_SERVO_SOURCE_HASH "cfe6ed6241b614078cc2f94657a272970b7f76fa2a235bf5446b3656ccd5921b"
+#define REF_SERVO_SOURCE_HASH "a3392b60885d7e67bb6c3ab720f0dd45229e47f8a7314a57ef9def5f7cde18dd"
 
 /* loop "pitch": augmented state [int_theta, theta, q, z], inputs [u] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_servo"
-SOURCE_HASH = "cfe6ed6241b614078cc2f94657a272970b7f76fa2a235bf5446b3656ccd5921b"
+SOURCE_HASH = "a3392b60885d7e67bb6c3ab720f0dd45229e47f8a7314a57ef9def5f7cde18dd"
 DT = 0.005
 INPUTS = ['theta', 'q', 'ref_theta', 'd']
 OUTPUTS = ['u']

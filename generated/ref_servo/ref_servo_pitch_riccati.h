@@ -36,7 +36,7 @@ typedef struct {
     double s;                   /* scalar Riccati scaling (power of 2) of the last accepted solution */
     /* ---- scratch (private) ---- */
     double dw[REF_SERVO_PITCH_N], sw;
-    double rden, rkap;          /* denominator of the last residual; tr(R) ||R^-1||_F (rounding bound) */
+    double rkap;                /* tr(R) ||R^-1||_F of this call's R (rounding bounds) */
     double Qo[REF_SERVO_PITCH_N * REF_SERVO_PITCH_N], Ro[REF_SERVO_PITCH_M * REF_SERVO_PITCH_M], Rc[REF_SERVO_PITCH_M * REF_SERVO_PITCH_M];
     double As[REF_SERVO_PITCH_N * REF_SERVO_PITCH_N], Bs[REF_SERVO_PITCH_N * REF_SERVO_PITCH_M], Qs[REF_SERVO_PITCH_N * REF_SERVO_PITCH_N];
     double Rs[REF_SERVO_PITCH_M * REF_SERVO_PITCH_M], Rsc[REF_SERVO_PITCH_M * REF_SERVO_PITCH_M], Gs[REF_SERVO_PITCH_N * REF_SERVO_PITCH_N];

@@ -24,7 +24,7 @@ extern "C" {
 #define UAV_N_OUT 6
 #define UAV_N_TEL 6
 #define UAV_N_STAGES 1
-#define UAV_SOURCE_HASH "3f94160110988148981eb6a1332f5390e175fcdb39d1d34909b2aa0c011a9d89"
+#define UAV_SOURCE_HASH "05594f5b6c67e4a1e1b7a46c1149e3327a87f0be42727d7d2e4ef182a637ca90"
 
 /* loop "glide": augmented state [int_e_d, e_v, d_alpha, q, d_theta, e_d, z], inputs [d_throttle, d_elevator] */
 typedef struct {

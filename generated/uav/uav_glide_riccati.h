@@ -36,7 +36,7 @@ typedef struct {
     double s;                   /* scalar Riccati scaling (power of 2) of the last accepted solution */
     /* ---- scratch (private) ---- */
     double dw[UAV_GLIDE_N], sw;
-    double rden, rkap;          /* denominator of the last residual; tr(R) ||R^-1||_F (rounding bound) */
+    double rkap;                /* tr(R) ||R^-1||_F of this call's R (rounding bounds) */
     double Qo[UAV_GLIDE_N * UAV_GLIDE_N], Ro[UAV_GLIDE_M * UAV_GLIDE_M], Rc[UAV_GLIDE_M * UAV_GLIDE_M];
     double As[UAV_GLIDE_N * UAV_GLIDE_N], Bs[UAV_GLIDE_N * UAV_GLIDE_M], Qs[UAV_GLIDE_N * UAV_GLIDE_N];
     double Rs[UAV_GLIDE_M * UAV_GLIDE_M], Rsc[UAV_GLIDE_M * UAV_GLIDE_M], Gs[UAV_GLIDE_N * UAV_GLIDE_N];

@@ -66,5 +66,5 @@ long uav_plant_ws_size(void)
 
 const char *uav_plant_source_hash(void)
 {
-    return "3f94160110988148981eb6a1332f5390e175fcdb39d1d34909b2aa0c011a9d89";
+    return "05594f5b6c67e4a1e1b7a46c1149e3327a87f0be42727d7d2e4ef182a637ca90";
 }

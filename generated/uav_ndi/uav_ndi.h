@@ -23,7 +23,7 @@ extern "C" {
 #define UAV_NDI_N_OUT 6
 #define UAV_NDI_N_TEL 0
 #define UAV_NDI_N_STAGES 0
-#define UAV_NDI_SOURCE_HASH "f1acdf3a2f49522a8ee8ea3963693c0ba7e84505fef9c08a252d69d70053e17d"
+#define UAV_NDI_SOURCE_HASH "72a2ad70e12339c03e0d7937be797c46c796a4f6634989b18ccb1bc1beeed891"
 
 typedef struct {
     double stage_u[1];   /* outputs of all loops, in stage order (inputs to later stages) */
