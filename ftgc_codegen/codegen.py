@@ -20,7 +20,7 @@ from .decisions import blend_weights
 from .factor import augment, factorise, weights
 from .interface import TELEMETRY_FIELDS, interface_c_context
 from .loop import RiccatiSettings
-from .manifest import check_casadi, file_sha256, input_digests, input_hash, write_manifest
+from .manifest import check_casadi, file_sha256, input_digests, input_hash, layout_hash, write_manifest
 from .model import Controller, Model
 
 # -O3: the kernels are small fixed-size loops it unrolls and vectorises (~35 % faster Riccati step than -O2);
@@ -181,6 +181,7 @@ def plant_functions(model: Model) -> tuple[list[ca.Function], dict]:
     info = {"states": list(STATE_NAMES), "inputs": list(ac.input_names), "params": list(ac.param_names),
             "environment": list(ENV_NAMES),
             "param_defaults": [float(v) for v in ac.param_defaults], "runtime": [r.name for r in runtime],
+            "runtime_sizes": [int(r.symbol.numel()) for r in runtime],
             "f": f.name(), "rk4": rk4.name()}
     return [f, rk4], info
 
@@ -250,8 +251,6 @@ def generate(model: Model, folder: Path) -> list[Path]:
         )
         for s in specs:
             written += render_solver(env, folder, s.prefix, s.na, s.m, s.riccati)
-        render("controller.h.j2", f"{model.name}.h")
-        render("controller.c.j2", f"{model.name}_controller.c")
         itf_ctx = interface_c_context(model.interface)
         render("interface.h.j2", f"{model.name}_interface.h", **itf_ctx)
         render("interface.c.j2", f"{model.name}_interface.c", **itf_ctx)
@@ -273,6 +272,18 @@ def generate(model: Model, folder: Path) -> list[Path]:
         shared = solver_sources() if specs else {}  # compiled where they are, with -I (generated/ holds no copy)
         layout["solver_sources"] = shared
     if plant_funcs:
+        layout["plant"] = plant_info
+    layout["interface"] = model.interface.to_dict()
+    layout["include_dirs"] = [paths.C_SOURCES.relative_to(paths.ROOT).as_posix()] if shared else []
+    # the layout is complete before the controller and plant files are written: their headers record its hash
+    # (manifest.verify_layout), so a hand-edited layout is refused instead of trusted
+    to_come = ([f"{model.name}_controller.c"] if has_ctrl else []) + ([f"{model.name}_plant.c"] if plant_funcs else [])
+    layout["c_sources"] = sorted([p.name for p in written if p.suffix == ".c"] + to_come)
+    ctx["layout_hash"] = layout_hash(json.loads(json.dumps(layout)))  # as manifest.json will read back
+    if has_ctrl:
+        render("controller.h.j2", f"{model.name}.h")
+        render("controller.c.j2", f"{model.name}_controller.c")
+    if plant_funcs:
         render("plant.h.j2", f"{model.name}_plant.h", state_names=plant_info["states"],
                input_names=plant_info["inputs"], param_names=plant_info["params"], runtime=plant_info["runtime"],
                nx=12, nu=len(plant_info["inputs"]), np=len(plant_info["params"]), ne=len(plant_info["environment"]),
@@ -283,11 +294,8 @@ def generate(model: Model, folder: Path) -> list[Path]:
                nx=12, nu=len(plant_info["inputs"]), np=len(plant_info["params"]), ne=len(plant_info["environment"]),
                env_names=plant_info["environment"], casadi=_work(plant_funcs), f_fn=plant_info["f"],
                rk4_fn=plant_info["rk4"])
-        layout["plant"] = plant_info
-    layout["interface"] = model.interface.to_dict()
     sources = sorted(p.name for p in written if p.suffix == ".c")
-    layout["c_sources"] = sources
-    layout["include_dirs"] = [paths.C_SOURCES.relative_to(paths.ROOT).as_posix()] if shared else []
+    assert sources == layout["c_sources"], (sources, layout["c_sources"])  # the layout named every C file
     # relative to generated/<model> where it is committed (not to ``folder``, which may be a temporary check folder)
     inc = [os.path.relpath(paths.ROOT / d, paths.GENERATED / model.name) for d in layout["include_dirs"]]
     render("Makefile.j2", "Makefile", sources=sources, include_dirs=inc)

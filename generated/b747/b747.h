@@ -29,7 +29,7 @@ extern "C" {
 #define B747_N_TEL 32
 #define B747_N_STAGES 4
 #define B747_N_TEL_LOOP 8
-#define B747_SOURCE_HASH "bd7275f0906510f7145b53e0f64637706cfde92693e788b1c3da6f5d1aad70ff"
+#define B747_SOURCE_HASH "3586104b7a8617f15cbb2b5eaccc864dac51c442aa4144b4bc96613891676be3"
 
 /* loop "speed": augmented state [int_Vt, Vt, throttle], inputs [throttle] */
 typedef struct {
@@ -111,6 +111,12 @@ int b747_set_states(b747_ws *ws, const double *xc);
 int b747_n_dyn(void);
 int b747_get_dyn(const b747_ws *ws, double *z);
 int b747_set_dyn(b747_ws *ws, const double *z);
+
+/* Self-description for the loader: the hash of manifest.json's "layout" this controller was generated with, and
+ * its counts (fills B747_N_DESCRIBE ints: inputs, outputs, telemetry, controller states, loops). */
+#define B747_LAYOUT_HASH "cc1b6516600c3cfc7a889985c7a93c45e638ca17651bb55467bbb6ee4d110c89"
+#define B747_N_DESCRIBE 5
+const char *b747_describe(int *counts);
 
 #ifdef __cplusplus
 }

@@ -732,3 +732,13 @@ int b747_set_dyn(b747_ws *ws, const double *z)
     }
     return k;
 }
+
+const char *b747_describe(int *counts)
+{
+    counts[0] = B747_N_IN;
+    counts[1] = B747_N_OUT;
+    counts[2] = B747_N_TEL;
+    counts[3] = 0;
+    counts[4] = B747_N_STAGES;
+    return B747_LAYOUT_HASH;
+}

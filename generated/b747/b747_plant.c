@@ -70,5 +70,14 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "bd7275f0906510f7145b53e0f64637706cfde92693e788b1c3da6f5d1aad70ff";
+    return "3586104b7a8617f15cbb2b5eaccc864dac51c442aa4144b4bc96613891676be3";
+}
+
+const char *b747_plant_describe(int *counts)
+{
+    counts[0] = B747_PLANT_NX;
+    counts[1] = B747_PLANT_NU;
+    counts[2] = B747_PLANT_NP;
+    counts[3] = 0;
+    return B747_PLANT_LAYOUT_HASH;
 }

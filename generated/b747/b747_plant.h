@@ -41,6 +41,12 @@ int b747_plant_step(b747_plant_ws *ws, const double *x, const double *u, const d
 long b747_plant_ws_size(void);
 const char *b747_plant_source_hash(void);
 
+/* Self-description for the loader: the hash of manifest.json's "layout" this plant was generated with, and its
+ * counts (fills B747_PLANT_N_DESCRIBE ints: states, inputs, parameters, run-time inputs). */
+#define B747_PLANT_LAYOUT_HASH "cc1b6516600c3cfc7a889985c7a93c45e638ca17651bb55467bbb6ee4d110c89"
+#define B747_PLANT_N_DESCRIBE 4
+const char *b747_plant_describe(int *counts);
+
 #ifdef __cplusplus
 }
 #endif

@@ -27,7 +27,7 @@ extern "C" {
 #define GTM_N_TEL 16
 #define GTM_N_STAGES 2
 #define GTM_N_TEL_LOOP 8
-#define GTM_SOURCE_HASH "995c71f09d485a94564bb800171af584d5b3e8ec6bbd078fe8ad29dcfea927e0"
+#define GTM_SOURCE_HASH "e7af2f79e4f0c21bb74390f78cb93c8b409eacc6dfdae72621ffd26e754706e1"
 
 /* loop "sp": augmented state [int_dalpha, dalpha, q, z], inputs [de] */
 typedef struct {
@@ -85,6 +85,12 @@ int gtm_set_states(gtm_ws *ws, const double *xc);
 int gtm_n_dyn(void);
 int gtm_get_dyn(const gtm_ws *ws, double *z);
 int gtm_set_dyn(gtm_ws *ws, const double *z);
+
+/* Self-description for the loader: the hash of manifest.json's "layout" this controller was generated with, and
+ * its counts (fills GTM_N_DESCRIBE ints: inputs, outputs, telemetry, controller states, loops). */
+#define GTM_LAYOUT_HASH "55aa1c5b5fffe18b01f2e7bffd4c1f2530f654895feb281f31328942b23aedbd"
+#define GTM_N_DESCRIBE 5
+const char *gtm_describe(int *counts);
 
 #ifdef __cplusplus
 }

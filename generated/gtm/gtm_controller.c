@@ -435,3 +435,13 @@ int gtm_set_dyn(gtm_ws *ws, const double *z)
     }
     return k;
 }
+
+const char *gtm_describe(int *counts)
+{
+    counts[0] = GTM_N_IN;
+    counts[1] = GTM_N_OUT;
+    counts[2] = GTM_N_TEL;
+    counts[3] = 8;
+    counts[4] = GTM_N_STAGES;
+    return GTM_LAYOUT_HASH;
+}

@@ -74,5 +74,14 @@ long gtm_plant_ws_size(void)
 
 const char *gtm_plant_source_hash(void)
 {
-    return "995c71f09d485a94564bb800171af584d5b3e8ec6bbd078fe8ad29dcfea927e0";
+    return "e7af2f79e4f0c21bb74390f78cb93c8b409eacc6dfdae72621ffd26e754706e1";
+}
+
+const char *gtm_plant_describe(int *counts)
+{
+    counts[0] = GTM_PLANT_NX;
+    counts[1] = GTM_PLANT_NU;
+    counts[2] = GTM_PLANT_NP;
+    counts[3] = 1;
+    return GTM_PLANT_LAYOUT_HASH;
 }

@@ -44,6 +44,12 @@ int gtm_plant_step(gtm_plant_ws *ws, const double *x, const double *u, const dou
 long gtm_plant_ws_size(void);
 const char *gtm_plant_source_hash(void);
 
+/* Self-description for the loader: the hash of manifest.json's "layout" this plant was generated with, and its
+ * counts (fills GTM_PLANT_N_DESCRIBE ints: states, inputs, parameters, run-time inputs). */
+#define GTM_PLANT_LAYOUT_HASH "55aa1c5b5fffe18b01f2e7bffd4c1f2530f654895feb281f31328942b23aedbd"
+#define GTM_PLANT_N_DESCRIBE 4
+const char *gtm_plant_describe(int *counts);
+
 #ifdef __cplusplus
 }
 #endif

@@ -26,7 +26,7 @@ extern "C" {
 #define REF_BLEND_N_TEL 8
 #define REF_BLEND_N_STAGES 1
 #define REF_BLEND_N_TEL_LOOP 8
-#define REF_BLEND_SOURCE_HASH "47b726da15fb5f630023e102d10fb581c5d7cddae4cae221158aabb0a476b75d"
+#define REF_BLEND_SOURCE_HASH "a877962bb8314ffd1f1917a2188aaeca1279429f918706f4412a70ea887ca81c"
 
 /* loop "coupled": augmented state [x1, x2, x3], inputs [u1, u2] */
 typedef struct {
@@ -72,6 +72,12 @@ int ref_blend_set_states(ref_blend_ws *ws, const double *xc);
 int ref_blend_n_dyn(void);
 int ref_blend_get_dyn(const ref_blend_ws *ws, double *z);
 int ref_blend_set_dyn(ref_blend_ws *ws, const double *z);
+
+/* Self-description for the loader: the hash of manifest.json's "layout" this controller was generated with, and
+ * its counts (fills REF_BLEND_N_DESCRIBE ints: inputs, outputs, telemetry, controller states, loops). */
+#define REF_BLEND_LAYOUT_HASH "074aee7b0a99c37bb835632169efebbccb4260b8a6d095680a54b12d7c4d6b7e"
+#define REF_BLEND_N_DESCRIBE 5
+const char *ref_blend_describe(int *counts);
 
 #ifdef __cplusplus
 }

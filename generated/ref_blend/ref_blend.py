@@ -9,7 +9,7 @@ Outputs : u1, u2
 """
 
 MODEL = "ref_blend"
-SOURCE_HASH = "47b726da15fb5f630023e102d10fb581c5d7cddae4cae221158aabb0a476b75d"
+SOURCE_HASH = "a877962bb8314ffd1f1917a2188aaeca1279429f918706f4412a70ea887ca81c"
 DT = 0.01
 INPUTS = ['x1', 'x2', 'x3']
 OUTPUTS = ['u1', 'u2']

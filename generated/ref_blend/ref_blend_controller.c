@@ -257,3 +257,13 @@ int ref_blend_set_dyn(ref_blend_ws *ws, const double *z)
     }
     return k;
 }
+
+const char *ref_blend_describe(int *counts)
+{
+    counts[0] = REF_BLEND_N_IN;
+    counts[1] = REF_BLEND_N_OUT;
+    counts[2] = REF_BLEND_N_TEL;
+    counts[3] = 0;
+    counts[4] = REF_BLEND_N_STAGES;
+    return REF_BLEND_LAYOUT_HASH;
+}

@@ -26,7 +26,7 @@ extern "C" {
 #define REF_SCALAR_N_TEL 8
 #define REF_SCALAR_N_STAGES 1
 #define REF_SCALAR_N_TEL_LOOP 8
-#define REF_SCALAR_SOURCE_HASH "1cf259d39331214c5d0ad5a09371ff56e3eed7273922c9e4dcb395db18d3a6db"
+#define REF_SCALAR_SOURCE_HASH "710a22258b4c52e0703ce0834ac7a706d6c074feb8c1cb3b65c8e9aeebe6652e"
 
 /* loop "cubic": augmented state [x], inputs [u] */
 typedef struct {
@@ -72,6 +72,12 @@ int ref_scalar_set_states(ref_scalar_ws *ws, const double *xc);
 int ref_scalar_n_dyn(void);
 int ref_scalar_get_dyn(const ref_scalar_ws *ws, double *z);
 int ref_scalar_set_dyn(ref_scalar_ws *ws, const double *z);
+
+/* Self-description for the loader: the hash of manifest.json's "layout" this controller was generated with, and
+ * its counts (fills REF_SCALAR_N_DESCRIBE ints: inputs, outputs, telemetry, controller states, loops). */
+#define REF_SCALAR_LAYOUT_HASH "ccee4af56703176a37903b7cb92e415e583ff7857c3f47faea740eb0dc560b98"
+#define REF_SCALAR_N_DESCRIBE 5
+const char *ref_scalar_describe(int *counts);
 
 #ifdef __cplusplus
 }

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_scalar"
-SOURCE_HASH = "1cf259d39331214c5d0ad5a09371ff56e3eed7273922c9e4dcb395db18d3a6db"
+SOURCE_HASH = "710a22258b4c52e0703ce0834ac7a706d6c074feb8c1cb3b65c8e9aeebe6652e"
 DT = 0.001
 INPUTS = ['x']
 OUTPUTS = ['u']

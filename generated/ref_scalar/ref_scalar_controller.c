@@ -257,3 +257,13 @@ int ref_scalar_set_dyn(ref_scalar_ws *ws, const double *z)
     }
     return k;
 }
+
+const char *ref_scalar_describe(int *counts)
+{
+    counts[0] = REF_SCALAR_N_IN;
+    counts[1] = REF_SCALAR_N_OUT;
+    counts[2] = REF_SCALAR_N_TEL;
+    counts[3] = 0;
+    counts[4] = REF_SCALAR_N_STAGES;
+    return REF_SCALAR_LAYOUT_HASH;
+}

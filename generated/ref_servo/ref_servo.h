@@ -26,7 +26,7 @@ extern "C" {
 #define REF_SERVO_N_TEL 8
 #define REF_SERVO_N_STAGES 1
 #define REF_SERVO_N_TEL_LOOP 8
-#define REF_SERVO_SOURCE_HASH "e3cf0d6d9bd79a57fe8f09992a414d3a14eddc45a37dbe18f164278de0765109"
+#define REF_SERVO_SOURCE_HASH "3e7bcd736698ef728e686d90cdf5fe7f7cb18d06b99b837dc05b4d13a6195f11"
 
 /* loop "pitch": augmented state [int_theta, theta, q, z], inputs [u] */
 typedef struct {
@@ -72,6 +72,12 @@ int ref_servo_set_states(ref_servo_ws *ws, const double *xc);
 int ref_servo_n_dyn(void);
 int ref_servo_get_dyn(const ref_servo_ws *ws, double *z);
 int ref_servo_set_dyn(ref_servo_ws *ws, const double *z);
+
+/* Self-description for the loader: the hash of manifest.json's "layout" this controller was generated with, and
+ * its counts (fills REF_SERVO_N_DESCRIBE ints: inputs, outputs, telemetry, controller states, loops). */
+#define REF_SERVO_LAYOUT_HASH "f995cb45fc4a5c18c021535f6c05bfeb4b39c80f5f54e0ee99fcd72463f38fa9"
+#define REF_SERVO_N_DESCRIBE 5
+const char *ref_servo_describe(int *counts);
 
 #ifdef __cplusplus
 }

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_servo"
-SOURCE_HASH = "e3cf0d6d9bd79a57fe8f09992a414d3a14eddc45a37dbe18f164278de0765109"
+SOURCE_HASH = "3e7bcd736698ef728e686d90cdf5fe7f7cb18d06b99b837dc05b4d13a6195f11"
 DT = 0.005
 INPUTS = ['theta', 'q', 'ref_theta', 'd']
 OUTPUTS = ['u']

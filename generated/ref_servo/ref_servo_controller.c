@@ -271,3 +271,13 @@ int ref_servo_set_dyn(ref_servo_ws *ws, const double *z)
     }
     return k;
 }
+
+const char *ref_servo_describe(int *counts)
+{
+    counts[0] = REF_SERVO_N_IN;
+    counts[1] = REF_SERVO_N_OUT;
+    counts[2] = REF_SERVO_N_TEL;
+    counts[3] = 0;
+    counts[4] = REF_SERVO_N_STAGES;
+    return REF_SERVO_LAYOUT_HASH;
+}

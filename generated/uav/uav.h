@@ -26,7 +26,7 @@ extern "C" {
 #define UAV_N_TEL 8
 #define UAV_N_STAGES 1
 #define UAV_N_TEL_LOOP 8
-#define UAV_SOURCE_HASH "50151858e146782a498a63d633e07cad0ffb6a5c6fe58960132abc3a68aca4dc"
+#define UAV_SOURCE_HASH "d0d34279057e6ce2217fe3522fabb5479d4ddb0f6897a44a35d9b2be72534966"
 
 /* loop "glide": augmented state [int_e_d, e_v, d_alpha, q, d_theta, e_d, d_throttle, d_elevator, z], inputs [d_throttle, d_elevator] */
 typedef struct {
@@ -72,6 +72,12 @@ int uav_set_states(uav_ws *ws, const double *xc);
 int uav_n_dyn(void);
 int uav_get_dyn(const uav_ws *ws, double *z);
 int uav_set_dyn(uav_ws *ws, const double *z);
+
+/* Self-description for the loader: the hash of manifest.json's "layout" this controller was generated with, and
+ * its counts (fills UAV_N_DESCRIBE ints: inputs, outputs, telemetry, controller states, loops). */
+#define UAV_LAYOUT_HASH "664a3ce0b646c74607c81010a60c53d5b7a01661a5cbd66d5ea5a86e020587e7"
+#define UAV_N_DESCRIBE 5
+const char *uav_describe(int *counts);
 
 #ifdef __cplusplus
 }

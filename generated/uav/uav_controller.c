@@ -275,3 +275,13 @@ int uav_set_dyn(uav_ws *ws, const double *z)
     }
     return k;
 }
+
+const char *uav_describe(int *counts)
+{
+    counts[0] = UAV_N_IN;
+    counts[1] = UAV_N_OUT;
+    counts[2] = UAV_N_TEL;
+    counts[3] = 0;
+    counts[4] = UAV_N_STAGES;
+    return UAV_LAYOUT_HASH;
+}

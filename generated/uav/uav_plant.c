@@ -70,5 +70,14 @@ long uav_plant_ws_size(void)
 
 const char *uav_plant_source_hash(void)
 {
-    return "50151858e146782a498a63d633e07cad0ffb6a5c6fe58960132abc3a68aca4dc";
+    return "d0d34279057e6ce2217fe3522fabb5479d4ddb0f6897a44a35d9b2be72534966";
+}
+
+const char *uav_plant_describe(int *counts)
+{
+    counts[0] = UAV_PLANT_NX;
+    counts[1] = UAV_PLANT_NU;
+    counts[2] = UAV_PLANT_NP;
+    counts[3] = 0;
+    return UAV_PLANT_LAYOUT_HASH;
 }

@@ -41,6 +41,12 @@ int uav_plant_step(uav_plant_ws *ws, const double *x, const double *u, const dou
 long uav_plant_ws_size(void);
 const char *uav_plant_source_hash(void);
 
+/* Self-description for the loader: the hash of manifest.json's "layout" this plant was generated with, and its
+ * counts (fills UAV_PLANT_N_DESCRIBE ints: states, inputs, parameters, run-time inputs). */
+#define UAV_PLANT_LAYOUT_HASH "664a3ce0b646c74607c81010a60c53d5b7a01661a5cbd66d5ea5a86e020587e7"
+#define UAV_PLANT_N_DESCRIBE 4
+const char *uav_plant_describe(int *counts);
+
 #ifdef __cplusplus
 }
 #endif

@@ -25,7 +25,7 @@ extern "C" {
 #define UAV_NDI_N_TEL 0
 #define UAV_NDI_N_STAGES 0
 #define UAV_NDI_N_TEL_LOOP 8
-#define UAV_NDI_SOURCE_HASH "093a239507b93addc528c4fa06e8acefa3033eeef2eb45816ede391261198e65"
+#define UAV_NDI_SOURCE_HASH "29ca6b5ea634f460b4ce29a0b8bdac71586a5bdac616d38889194dcfb1ae7433"
 
 typedef struct {
     double stage_u[1];   /* outputs of all loops, in stage order (inputs to later stages) */
@@ -59,6 +59,12 @@ int uav_ndi_set_states(uav_ndi_ws *ws, const double *xc);
 int uav_ndi_n_dyn(void);
 int uav_ndi_get_dyn(const uav_ndi_ws *ws, double *z);
 int uav_ndi_set_dyn(uav_ndi_ws *ws, const double *z);
+
+/* Self-description for the loader: the hash of manifest.json's "layout" this controller was generated with, and
+ * its counts (fills UAV_NDI_N_DESCRIBE ints: inputs, outputs, telemetry, controller states, loops). */
+#define UAV_NDI_LAYOUT_HASH "b47b624fa641341d25f536adb0c062f0dd814dfc5c3c4de01c99fcd7329aefd4"
+#define UAV_NDI_N_DESCRIBE 5
+const char *uav_ndi_describe(int *counts);
 
 #ifdef __cplusplus
 }

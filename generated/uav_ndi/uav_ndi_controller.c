@@ -139,3 +139,13 @@ int uav_ndi_set_dyn(uav_ndi_ws *ws, const double *z)
     }
     return k;
 }
+
+const char *uav_ndi_describe(int *counts)
+{
+    counts[0] = UAV_NDI_N_IN;
+    counts[1] = UAV_NDI_N_OUT;
+    counts[2] = UAV_NDI_N_TEL;
+    counts[3] = 1;
+    counts[4] = UAV_NDI_N_STAGES;
+    return UAV_NDI_LAYOUT_HASH;
+}

@@ -114,13 +114,20 @@ def test_library_from_other_sources_is_refused(repo):
     assert run_cli(repo, "build", "ref_scalar").returncode == 0
     new = [p for p in (repo / "build" / "ref_scalar").glob("*.so") if p != old]
     assert len(new) == 1 and new[0].name != old.name  # content-hash names: never confused
-    shutil.copy2(old, new[0])  # someone drops a stale library in place
     code = "from ftgc_codegen import load_controller\nload_controller('ref_scalar')\n"
     import os
     import sys
 
-    p = subprocess.run([sys.executable, "-c", code], cwd=repo, capture_output=True, text=True,
-                       env=dict(os.environ, PYTHONPATH=str(repo)))
+    def load() -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-c", code], cwd=repo, capture_output=True, text=True,
+                              env=dict(os.environ, PYTHONPATH=str(repo)))
+
+    shutil.copy2(old, new[0])  # someone drops a stale library in place: its bytes are not the build record's
+    p = load()
+    assert p.returncode != 0 and "is not the library that was built" in p.stderr
+    # the stale library with its own build record: opened, then refused by its compiled-in source hash
+    shutil.copy2(old.with_name(old.name + ".sha256"), new[0].with_name(new[0].name + ".sha256"))
+    p = load()
     assert p.returncode != 0 and "was built from other sources" in p.stderr
 
 
