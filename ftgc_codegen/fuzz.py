@@ -233,8 +233,11 @@ def generated_models() -> list[str]:
 
 
 def _model_sources(model: str, folder: Path | None = None) -> tuple[Path, list[Path], dict]:
+    from .manifest import read_manifest, verify_layout
+
     folder = folder or paths.GENERATED / model
-    doc = json.loads((folder / "manifest.json").read_text())
+    doc = read_manifest(folder)
+    verify_layout(folder, doc)  # the layout's sources and flags are the generated ones (a planted .c edit is fuzzed)
     return folder, [folder / s for s in doc["layout"]["c_sources"]], doc
 
 

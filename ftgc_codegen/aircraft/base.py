@@ -35,6 +35,7 @@ class Aircraft(ABC):
     inputs: tuple[InputSpec, ...]
     param_names: tuple[str, ...]
     param_defaults: tuple[float, ...]
+    damage_cases: tuple[int, ...] = ()  # structural damage cases a damage string's case=N may name (GTM: 1..6)
 
     @property
     def input_names(self) -> tuple[str, ...]:

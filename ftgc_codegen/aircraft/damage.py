@@ -14,7 +14,10 @@ Syntax: comma-separated items ``KEY=VALUE[@ONSET]`` (ONSET in seconds, default 0
   case=6@10               GTM structural damage case (integer; the GTM model uses it)
 
 Factors that act on the same parameter compose by multiplication (thrust=0.8, engine1=0.5 gives engine 1 0.4);
-a structural case replaces the previous one. The damaged plant is f(x, u_eff, p(t)): ``Damage.params`` gives p(t)
+a structural case replaces the previous one. Refused: one keyword twice at the same onset (``rudder=0.5,
+rudder=0.7``: which one?), a surface stuck twice (``rudder=stuck:2deg, rudder=stuck:max``), a stuck position outside
+the surface's range (write stuck:max for a hard-over), a case the aircraft does not have, and numbers written other
+than plainly (``1_000``, ``inf``, ``1e400``). The damaged plant is f(x, u_eff, p(t)): ``Damage.params`` gives p(t)
 (Lambda, thrust, aero, case live in the aircraft's parameter vector, so a controller built on f sees them), and
 ``Damage.effective_u`` turns the commanded input into the effective one (stuck surfaces). Lambda is applied in p, not in
 u, because one command may drive several surfaces with separate Lambdas (B747 inboard/outboard elevators).
@@ -56,10 +59,12 @@ _NUM = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
 
 
 def _number(text: str, token: str, what: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise DamageSpecError(f"bad number {text!r} for {what} in damage item {token!r}") from None
+    # a plain decimal only: float() would also take '1_000', 'inf', 'nan', 'infinity' and ' 1e3 '
+    if not re.fullmatch(_NUM, text.strip()):
+        if re.fullmatch(r"[+-]?(inf(inity)?|nan)", text.strip()):
+            raise DamageSpecError(f"{what} must be finite in damage item {token!r}")
+        raise DamageSpecError(f"bad number {text!r} for {what} in damage item {token!r}")
+    v = float(text)
     if not math.isfinite(v):
         raise DamageSpecError(f"{what} must be finite in damage item {token!r}")
     return v
@@ -83,10 +88,9 @@ def _parse_item(token: str) -> DamageItem:
     if not val:
         raise DamageSpecError(f"damage item {token!r} has no value")
     if key == "case":
-        v = _number(val, token, "structural case")
-        if v != int(v) or v < 0:
-            raise DamageSpecError(f"structural case must be a non-negative integer in {token!r}")
-        return DamageItem(key, "case", v, onset, token=token)
+        if not re.fullmatch(r"\d{1,3}", val) or int(val) < 1:
+            raise DamageSpecError(f"structural case must be a whole number >= 1 (e.g. case=6) in {token!r}")
+        return DamageItem(key, "case", float(int(val)), onset, token=token)
     if key == "aero":
         v = _number(val, token, "aero scale")
         if v <= 0:
@@ -110,12 +114,29 @@ def _parse_item(token: str) -> DamageItem:
         mm = re.fullmatch(rf"({_NUM})\s*(deg|rad)?", pos)
         if not mm:
             raise DamageSpecError(f"bad stuck position {pos!r} in {token!r} (e.g. stuck:2deg, stuck:0.03rad)")
-        v = float(mm.group(1)) * (1.0 if mm.group(2) == "rad" else DEG)
+        v = _number(mm.group(1), token, "stuck position") * (1.0 if mm.group(2) == "rad" else DEG)
         return DamageItem(key, "stuck", v, onset, "at", token)
     v = _number(val, token, "effectiveness")
     if not 0.0 < v <= 1.0:
         raise DamageSpecError(f"effectiveness {v:g} outside (0, 1] in damage item {token!r}")
     return DamageItem(key, "effectiveness", v, onset, token=token)
+
+
+def _check_repeats(items: tuple[DamageItem, ...]) -> None:
+    """One keyword twice at one onset is ambiguous, and a surface jams once: both are refused, not resolved."""
+    seen: dict[tuple[str, float], DamageItem] = {}
+    stuck: dict[str, DamageItem] = {}
+    for it in items:
+        if it.kind == "stuck":
+            if it.key in stuck:
+                raise DamageSpecError(f"damage items {stuck[it.key].token!r} and {it.token!r} both stick {it.key}; "
+                                      "a surface sticks once")
+            stuck[it.key] = it
+        first = seen.get((it.key, it.onset))
+        if first is not None:
+            raise DamageSpecError(f"damage items {first.token!r} and {it.token!r} both set {it.key} at "
+                                  f"{it.onset:g} s; give each keyword once per onset time")
+        seen[(it.key, it.onset)] = it
 
 
 def allowed_keywords(aircraft: Aircraft) -> list[str]:
@@ -148,7 +169,12 @@ class Damage:
     @classmethod
     def parse(cls, text: str | None, aircraft: Aircraft | None = None) -> Damage:
         """Parse the damage string; with an aircraft, also check every keyword against it."""
+        if text is not None and not isinstance(text, str):
+            raise DamageSpecError(f"a damage string is text, e.g. 'elevator=0.5@5', got {type(text).__name__}")
+        if len(text or "") > 10_000:
+            raise DamageSpecError("damage string longer than 10000 characters")
         items = tuple(_parse_item(t.strip()) for t in (text or "").split(",") if t.strip())
+        _check_repeats(items)
         d = cls(items)
         if aircraft is not None:
             d.validate(aircraft)
@@ -165,6 +191,16 @@ class Damage:
             if not ok:
                 raise DamageSpecError(f"{aircraft.name} has no {it.key!r} for damage item {it.token!r}; "
                                       f"allowed keywords: {', '.join(allowed)}")
+            if it.kind == "stuck" and it.stuck_mode == "at":
+                spec = aircraft.inputs[aircraft.input_names.index(it.key)]
+                if not spec.lo <= it.value <= spec.hi:
+                    raise DamageSpecError(f"stuck position in {it.token!r} is outside the {it.key} range "
+                                          f"{spec.lo / DEG:.4g}..{spec.hi / DEG:.4g} deg; write stuck:min or "
+                                          "stuck:max for a hard-over")
+            cases = tuple(getattr(aircraft, "damage_cases", ()))
+            if it.kind == "case" and int(it.value) not in cases:
+                have = f"cases {cases[0]}..{cases[-1]}" if cases else "no structural damage cases"
+                raise DamageSpecError(f"{aircraft.name} has {have}, not {int(it.value)} ({it.token!r})")
 
     @staticmethod
     def _lam_params(key: str, aircraft: Aircraft) -> list[int]:

@@ -4,33 +4,29 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
+from ..argcheck import bounded_int
 from ..errors import FtgcError
 
+MAX_WORKERS = 4 * (os.cpu_count() or 1)
 HELP = ("run a damage campaign (TOML) on Dask: results.parquet (restartable), survivability maps, histograms and "
         "worst cases in report.md")
-
-
-def _count(v: str) -> int:
-    try:
-        n = int(v)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got '{v}'") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
-    return n
 
 
 def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("file", type=Path, help="campaign file (TOML; see docs/campaigns.md and campaigns/)")
     p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="an existing Dask scheduler (e.g. tcp://127.0.0.1:8786); default: a LocalCluster")
-    p.add_argument("--workers", type=_count, default=2, metavar="N",
-                   help="LocalCluster worker processes, 1 thread each (default 2)")
+                   help="an existing Dask scheduler ([tcp:// or tls://]HOST:PORT; TLS credentials from Dask's "
+                        "configuration, docs/campaigns.md \"Security\"); default: a LocalCluster with TLS on "
+                        "temporary credentials that only this process holds")
+    p.add_argument("--workers", type=bounded_int("--workers", 1, MAX_WORKERS, "4 per core: more only queue"),
+                   default=2, metavar="N", help=f"LocalCluster worker processes, 1 thread each (default 2, at most "
+                                                f"{MAX_WORKERS})")
     p.add_argument("--out", type=Path, help="output folder (default out/campaigns/<name>)")
-    p.add_argument("--limit", type=_count, metavar="N",
+    p.add_argument("--limit", type=bounded_int("--limit", 1, 100_000), metavar="N",
                    help="run at most N scenario calls not yet in the results, then stop")
     p.add_argument("--retry-errors", action="store_true",
                    help="run again the runs whose row is an error (e.g. a stale build); their new rows replace them")
@@ -42,11 +38,18 @@ def configure(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..argcheck import check_out_dir
     from ..campaign import load_campaign, rerun, run_campaign
+    from ..campaign.runner import check_scheduler_address
 
+    # the options first: a bad one costs nothing
+    if args.scheduler is not None:
+        check_scheduler_address(args.scheduler)
+        if args.workers != 2:
+            raise FtgcError("--workers sizes the LocalCluster; with --scheduler the scheduler's workers are used")
+    if args.out is not None and not (args.list or args.rerun):
+        check_out_dir(args.out)
     c = load_campaign(args.file)
-    if args.scheduler and args.workers != 2:
-        raise FtgcError("--workers sizes the LocalCluster; with --scheduler the scheduler's workers are used")
     if args.list:
         try:
             for r in c.runs:

@@ -13,6 +13,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from .. import paths
+from ..argcheck import bounded_int, check_out_dir
 from ..decisions import BLEND_FILE, blend_weights, read_blend, read_record, write_blend
 from ..errors import CheckFailed
 from ..loop import Blend, Loop
@@ -27,7 +28,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("loop", nargs="?", help="only this loop")
     p.add_argument("--out", type=Path, default=Path("out/check"), help="folder for the margin pictures")
     p.add_argument("--no-symbolic", action="store_true", help="skip the SymPy proof (numeric check only)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random envelope samples")
+    p.add_argument("--seed", type=bounded_int("--seed", 0, 2**32 - 1, "numpy's seed range"), default=0,
+                   help="seed of the random envelope samples (0..2^32-1)")
     p.add_argument("--optimise-blend", action="store_true",
                    help=f"search the weights of every Blend(alpha='optimize') and record them in "
                         f"models/MODEL/{BLEND_FILE} (what `build` uses)")
@@ -92,6 +94,7 @@ def run(args: argparse.Namespace) -> int:
     from ..checks import check_loop
 
     models = [args.model] if args.model else model_names()
+    check_out_dir(args.out)  # before the checks: the pictures must have somewhere to go
     reports, pictures, recorded, extra = [], [], [], []
     for name in models:
         m = load_model(name)

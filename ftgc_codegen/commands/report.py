@@ -30,6 +30,7 @@ def run(args: argparse.Namespace) -> int:
             raise DataFileError(f"--gtm-data {args.gtm_data}: no T2_polynomial_aerodatabase.mat there; give the file, "
                                 "a folder holding it, or a GTM_DesignSim checkout (github.com/nasa/GTM_DesignSim)")
         os.environ["FTGC_GTM_DATA"] = str(args.gtm_data)  # the scenarios resolve the data from here
+    from ..argcheck import check_out_dir
     from ..errors import FtgcError
     from ..report import write_report
     from ..scenarios import scenario_names
@@ -37,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
     bad = [n for n in (args.only or []) if n not in scenario_names()]
     if bad:
         raise FtgcError(f"unknown scenario(s) {bad}; scenarios: {', '.join(scenario_names())}")
+    check_out_dir(args.out)  # before the flights
     path = write_report(args.out, reuse=not args.rerun, names=args.only or None,
                         progress=lambda n: print(f"  {n} ...", file=sys.stderr, flush=True))
     print(f"wrote {path}")

@@ -4,27 +4,20 @@ from __future__ import annotations
 
 import argparse
 import json
+import warnings
 from pathlib import Path
 
+from ..argcheck import DURATION_WHY, SIM_DURATION_S, bounded, check_sim_out
 from ..errors import FtgcError
 
 HELP = "run a named scenario; writes the time series (CSV), plots (PNG) and metrics.json into --out"
 
 
-def _positive(v: str) -> float:
-    try:
-        f = float(v)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got '{v}'") from None
-    if not f > 0:
-        raise argparse.ArgumentTypeError(f"duration must be > 0 s, got {v}")
-    return f
-
-
 def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("name", nargs="?", help="scenario name (omit with --list)")
     p.add_argument("--out", type=Path, help="output folder (default out/<name>)")
-    p.add_argument("--duration", type=_positive, help="simulated seconds (default: the scenario's)")
+    p.add_argument("--duration", type=bounded("--duration", *SIM_DURATION_S, unit="s", why=DURATION_WHY),
+                   help=f"simulated seconds, {SIM_DURATION_S[0]:g}..{SIM_DURATION_S[1]:g} (default: the scenario's)")
     p.add_argument("--damage", metavar="SPEC",
                    help="damage string for scenarios that take one, e.g. 'elevator=0.5@5, thrust=0.8, "
                         "rudder=stuck:2deg@3' (syntax: ftgc_codegen/aircraft/damage.py)")
@@ -70,6 +63,9 @@ def run(args: argparse.Namespace) -> int:
         if "damage" not in s.accepts:
             takes = [n for n in scenario_names() if "damage" in get_scenario(n).accepts]
             raise FtgcError(f"scenario '{s.name}' takes no --damage; scenarios that do: {', '.join(takes) or 'none'}")
+        from ..aircraft.damage import Damage
+
+        Damage.parse(args.damage)  # the syntax now; the scenario checks the keywords against its aircraft
         params["damage"] = args.damage
     if args.plant != "own":
         if "plant" not in s.accepts:
@@ -85,10 +81,15 @@ def run(args: argparse.Namespace) -> int:
             takes = [n for n in scenario_names() if "disturbances" in get_scenario(n).accepts]
             raise FtgcError(f"scenario '{s.name}' takes no disturbances; scenarios that do: {', '.join(takes)}")
         params["disturbances"] = dist
-    res = s.run(**params)
+    out = check_sim_out(args.out or Path("out") / s.name)  # before the flight: a bad --out loses no work
+    import numpy as np
+
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        # a short flight leaves some metric windows empty: NaN metrics (null in metrics.json), not warnings
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = s.run(**params)
     if "disturbances" in params:
         params["disturbances"] = dist.cli_args()  # run.json: the flags that rerun it
-    out = args.out or Path("out") / s.name
     files = write_outputs(s, res, out, params)
     if args.json:
         from ..scenarios.base import json_safe

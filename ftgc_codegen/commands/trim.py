@@ -78,16 +78,34 @@ def _aircraft(args: argparse.Namespace):  # -> Aircraft
     return make_aircraft(load(args.gtm_data))
 
 
+def _check_numbers(args: argparse.Namespace) -> None:
+    """Every number within what the models can mean, before the aircraft (or NASA's data) is loaded."""
+    from ..aircraft.atmosphere import H_MAX, H_MIN
+    from ..argcheck import ANGLE_DEG, SPEED_MPS, TURN_RATE_DPS, check_range
+
+    for name in ("alt", "speed", "gamma", "turn_rate", "alpha"):
+        v = getattr(args, name)
+        if v is not None and not math.isfinite(v):
+            raise FtgcError(f"--{name.replace('_', '-')} must be a finite number")
+    au, su = args.alt_unit, args.speed_unit
+    su_text = {"mps": "m/s"}.get(su, su)
+    check_range(args.alt, "--alt", H_MIN / ALT_UNITS[au], H_MAX / ALT_UNITS[au], au,
+                "the ISA atmosphere model's range")
+    check_range(args.speed, "--speed", SPEED_MPS[0] / SPEED_UNITS[su], SPEED_MPS[1] / SPEED_UNITS[su], su_text,
+                "the aircraft models are subsonic: up to Mach 1 at sea level", lo_open=True)
+    check_range(args.gamma, "--gamma", *ANGLE_DEG, "deg", lo_open=True, hi_open=True)
+    check_range(args.turn_rate, "--turn-rate", *TURN_RATE_DPS, "deg/s", "at most a quarter turn per second")
+    if args.alpha is not None:
+        check_range(args.alpha, "--alpha", *ANGLE_DEG, "deg", lo_open=True, hi_open=True)
+
+
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from ..aircraft.damage import Damage
     from ..aircraft.trim import trim
 
-    for name in ("alt", "speed", "gamma", "turn_rate", "alpha"):
-        v = getattr(args, name)
-        if v is not None and not math.isfinite(v):
-            raise FtgcError(f"--{name.replace('_', '-')} must be a finite number")
+    _check_numbers(args)
     if args.alpha is not None and args.method != "lsq":
         raise FtgcError("--alpha needs --method lsq (the Nelder-Mead trim is at a given speed)")
     ac = _aircraft(args)

@@ -68,12 +68,17 @@ def json_safe(v):
 
 
 def write_outputs(s: Scenario, res: SimResult, out: Path, params: dict) -> list[Path]:
+    """Write the run's files into ``out``; the files of an earlier run there (run.json lists them) that this run
+    does not write are removed, so a folder never mixes two runs."""
     import matplotlib
+
+    from ..argcheck import previous_outputs
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     out.mkdir(parents=True, exist_ok=True)
+    earlier = previous_outputs(out)
     names = list(res.series)
     n = len(res.series[names[0]])
     with open(out / "timeseries.csv", "w", newline="") as fh:
@@ -83,7 +88,6 @@ def write_outputs(s: Scenario, res: SimResult, out: Path, params: dict) -> list[
             w.writerow([f"{res.series[c][k]:.10g}" for c in names])
     (out / "metrics.json").write_text(json.dumps(json_safe(res.metrics), indent=2, sort_keys=True, allow_nan=False)
                                       + "\n")
-    (out / "run.json").write_text(json.dumps({"scenario": s.name, "params": params}, indent=2) + "\n")
     written = [out / "timeseries.csv", out / "metrics.json", out / "run.json"]
     t = res.series["t_s"]
     for fig_spec in res.figures:
@@ -117,4 +121,9 @@ def write_outputs(s: Scenario, res: SimResult, out: Path, params: dict) -> list[
         fig.savefig(p, dpi=110)
         plt.close(fig)
         written.append(p)
+    names_written = [p.name for p in written]
+    (out / "run.json").write_text(json.dumps({"scenario": s.name, "params": params, "files": names_written},
+                                             indent=2) + "\n")
+    for name in sorted(earlier - set(names_written)):
+        (out / name).unlink(missing_ok=True)
     return written

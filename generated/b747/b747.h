@@ -29,7 +29,7 @@ extern "C" {
 #define B747_N_TEL 32
 #define B747_N_STAGES 4
 #define B747_N_TEL_LOOP 8
-#define B747_SOURCE_HASH "3586104b7a8617f15cbb2b5eaccc864dac51c442aa4144b4bc96613891676be3"
+#define B747_SOURCE_HASH "8145d47db3568b97af1a94d7136b11206037d8a30e2ca63dd51bf7c636697890"
 
 /* loop "speed": augmented state [int_Vt, Vt, throttle], inputs [throttle] */
 typedef struct {

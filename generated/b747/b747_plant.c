@@ -70,7 +70,7 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "3586104b7a8617f15cbb2b5eaccc864dac51c442aa4144b4bc96613891676be3";
+    return "8145d47db3568b97af1a94d7136b11206037d8a30e2ca63dd51bf7c636697890";
 }
 
 const char *b747_plant_describe(int *counts)

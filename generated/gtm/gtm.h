@@ -27,7 +27,7 @@ extern "C" {
 #define GTM_N_TEL 16
 #define GTM_N_STAGES 2
 #define GTM_N_TEL_LOOP 8
-#define GTM_SOURCE_HASH "e7af2f79e4f0c21bb74390f78cb93c8b409eacc6dfdae72621ffd26e754706e1"
+#define GTM_SOURCE_HASH "c0d7a2bcff1e7eced6964f034f4095bc3262e59f7abbe8fb06127cf08feb747e"
 
 /* loop "sp": augmented state [int_dalpha, dalpha, q, z], inputs [de] */
 typedef struct {

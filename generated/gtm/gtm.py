@@ -9,7 +9,7 @@ Outputs : elevator, de_bl, de_ad, de_ref, alpha_ref, q_ref, lyap_residual, train
 """
 
 MODEL = "gtm"
-SOURCE_HASH = "e7af2f79e4f0c21bb74390f78cb93c8b409eacc6dfdae72621ffd26e754706e1"
+SOURCE_HASH = "c0d7a2bcff1e7eced6964f034f4095bc3262e59f7abbe8fb06127cf08feb747e"
 DT = 0.01
 INPUTS = ['Vt', 'alpha', 'beta', 'phi', 'theta', 'p', 'q', 'r', 'h', 'alpha_cmd', 'alpha0', 'de0', 'thr0', 'CX_0', 'CY_0', 'CZ_0', 'Cl_0', 'Cm_0', 'Cn_0', 'CX_a', 'CY_a', 'CZ_a', 'Cl_a', 'Cm_a', 'Cn_a', 'CX_q', 'CY_q', 'CZ_q', 'Cl_q', 'Cm_q', 'Cn_q', 'CX_de', 'CY_de', 'CZ_de', 'Cl_de', 'Cm_de', 'Cn_de', 'gamma_I', 'gamma_alpha', 'gamma_q', 'gamma_z', 'sigma']
 OUTPUTS = ['elevator', 'de_bl', 'de_ad', 'de_ref', 'alpha_ref', 'q_ref', 'lyap_residual', 'training_signal']

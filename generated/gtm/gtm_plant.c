@@ -74,7 +74,7 @@ long gtm_plant_ws_size(void)
 
 const char *gtm_plant_source_hash(void)
 {
-    return "e7af2f79e4f0c21bb74390f78cb93c8b409eacc6dfdae72621ffd26e754706e1";
+    return "c0d7a2bcff1e7eced6964f034f4095bc3262e59f7abbe8fb06127cf08feb747e";
 }
 
 const char *gtm_plant_describe(int *counts)

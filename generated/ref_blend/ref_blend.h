@@ -26,7 +26,7 @@ extern "C" {
 #define REF_BLEND_N_TEL 8
 #define REF_BLEND_N_STAGES 1
 #define REF_BLEND_N_TEL_LOOP 8
-#define REF_BLEND_SOURCE_HASH "a877962bb8314ffd1f1917a2188aaeca1279429f918706f4412a70ea887ca81c"
+#define REF_BLEND_SOURCE_HASH "6ccd090847d19963fd091ee8979002708ea5a78f07923c01bf7d1e38cc57d981"
 
 /* loop "coupled": augmented state [x1, x2, x3], inputs [u1, u2] */
 typedef struct {

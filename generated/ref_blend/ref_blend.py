@@ -9,7 +9,7 @@ Outputs : u1, u2
 """
 
 MODEL = "ref_blend"
-SOURCE_HASH = "a877962bb8314ffd1f1917a2188aaeca1279429f918706f4412a70ea887ca81c"
+SOURCE_HASH = "6ccd090847d19963fd091ee8979002708ea5a78f07923c01bf7d1e38cc57d981"
 DT = 0.01
 INPUTS = ['x1', 'x2', 'x3']
 OUTPUTS = ['u1', 'u2']

@@ -26,7 +26,7 @@ extern "C" {
 #define REF_SCALAR_N_TEL 8
 #define REF_SCALAR_N_STAGES 1
 #define REF_SCALAR_N_TEL_LOOP 8
-#define REF_SCALAR_SOURCE_HASH "710a22258b4c52e0703ce0834ac7a706d6c074feb8c1cb3b65c8e9aeebe6652e"
+#define REF_SCALAR_SOURCE_HASH "48b4ff7933cd4ee53301fca23fe76f9e6984422a19d3fd7636778f2c0ee2ccb0"
 
 /* loop "cubic": augmented state [x], inputs [u] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_scalar"
-SOURCE_HASH = "710a22258b4c52e0703ce0834ac7a706d6c074feb8c1cb3b65c8e9aeebe6652e"
+SOURCE_HASH = "48b4ff7933cd4ee53301fca23fe76f9e6984422a19d3fd7636778f2c0ee2ccb0"
 DT = 0.001
 INPUTS = ['x']
 OUTPUTS = ['u']

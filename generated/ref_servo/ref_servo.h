@@ -26,7 +26,7 @@ extern "C" {
 #define REF_SERVO_N_TEL 8
 #define REF_SERVO_N_STAGES 1
 #define REF_SERVO_N_TEL_LOOP 8
-#define REF_SERVO_SOURCE_HASH "3e7bcd736698ef728e686d90cdf5fe7f7cb18d06b99b837dc05b4d13a6195f11"
+#define REF_SERVO_SOURCE_HASH "ef589e8b82f208dcf54c1a5a791ed583461458cec3ce9c4de60c59f7c5a164e9"
 
 /* loop "pitch": augmented state [int_theta, theta, q, z], inputs [u] */
 typedef struct {

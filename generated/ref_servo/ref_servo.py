@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_servo"
-SOURCE_HASH = "3e7bcd736698ef728e686d90cdf5fe7f7cb18d06b99b837dc05b4d13a6195f11"
+SOURCE_HASH = "ef589e8b82f208dcf54c1a5a791ed583461458cec3ce9c4de60c59f7c5a164e9"
 DT = 0.005
 INPUTS = ['theta', 'q', 'ref_theta', 'd']
 OUTPUTS = ['u']

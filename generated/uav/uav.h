@@ -26,7 +26,7 @@ extern "C" {
 #define UAV_N_TEL 8
 #define UAV_N_STAGES 1
 #define UAV_N_TEL_LOOP 8
-#define UAV_SOURCE_HASH "d0d34279057e6ce2217fe3522fabb5479d4ddb0f6897a44a35d9b2be72534966"
+#define UAV_SOURCE_HASH "5461cf8d3b3fdd1e7c6d513954eeb07a35c28c78d768522b729cb940cdcaa55c"
 
 /* loop "glide": augmented state [int_e_d, e_v, d_alpha, q, d_theta, e_d, d_throttle, d_elevator, z], inputs [d_throttle, d_elevator] */
 typedef struct {

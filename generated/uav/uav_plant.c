@@ -70,7 +70,7 @@ long uav_plant_ws_size(void)
 
 const char *uav_plant_source_hash(void)
 {
-    return "d0d34279057e6ce2217fe3522fabb5479d4ddb0f6897a44a35d9b2be72534966";
+    return "5461cf8d3b3fdd1e7c6d513954eeb07a35c28c78d768522b729cb940cdcaa55c";
 }
 
 const char *uav_plant_describe(int *counts)

@@ -25,7 +25,7 @@ extern "C" {
 #define UAV_NDI_N_TEL 0
 #define UAV_NDI_N_STAGES 0
 #define UAV_NDI_N_TEL_LOOP 8
-#define UAV_NDI_SOURCE_HASH "29ca6b5ea634f460b4ce29a0b8bdac71586a5bdac616d38889194dcfb1ae7433"
+#define UAV_NDI_SOURCE_HASH "ec7a932f9d25fcdc06ffb1cd4b96a7071ab22187e2827d7e343bf0c7d18e970a"
 
 typedef struct {
     double stage_u[1];   /* outputs of all loops, in stage order (inputs to later stages) */

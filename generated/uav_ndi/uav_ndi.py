@@ -9,7 +9,7 @@ Outputs : throttle, elevator, e_gamma, elevator_raw, nu_q, nu_v
 """
 
 MODEL = "uav_ndi"
-SOURCE_HASH = "29ca6b5ea634f460b4ce29a0b8bdac71586a5bdac616d38889194dcfb1ae7433"
+SOURCE_HASH = "ec7a932f9d25fcdc06ffb1cd4b96a7071ab22187e2827d7e343bf0c7d18e970a"
 DT = 0.01
 INPUTS = ['Vt', 'alpha', 'beta', 'phi', 'theta', 'psi', 'p', 'q', 'r', 'xe', 'ye', 'h', 't', 'traj_x_gs', 'traj_h0', 'traj_gamma_deg', 'traj_h_flare', 'traj_tau_flare', 'traj_V', 'damaged_target']
 OUTPUTS = ['throttle', 'elevator', 'e_gamma', 'elevator_raw', 'nu_q', 'nu_v']

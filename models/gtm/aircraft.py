@@ -33,7 +33,7 @@ if TYPE_CHECKING:
 from . import aero
 from .data import GTMData, load
 from .engine import engine_positions_ft, isa_troposphere, thrust_vectors_lbf
-from .mass import FT, LBF, load_params, mass_expressions
+from .mass import FT, LBF, N_CASES, load_params, mass_expressions
 
 KT = 1852.0 / 3600.0  # m/s per knot
 KT_TO_FTS = 1.689  # README "Rate normalisation": V = TAS_kts * 1.689 (NASA's factor, not 1.68781)
@@ -83,6 +83,7 @@ class GTM(Aircraft):
     name = "gtm"
     param_names = ("case", "gear")  # "case" is the shared damage keyword (aircraft/damage.py: case=6@T)
     param_defaults = (0.0, 0.0)
+    damage_cases = tuple(range(1, N_CASES + 1))  # DamageModels_T2.m cases 1..6 (0 is the healthy aircraft)
 
     def __init__(
         self, tables: GTMData | np.ndarray | str | os.PathLike[str] | None = None, elevator: str = "segments"

@@ -79,6 +79,7 @@ def test_structural_case_parameter_on_an_aircraft_that_has_one():
         name = "gtm"
         param_names = ("lam_elevator", "k_thrust_1", "k_thrust_2", "k_aero", "case")
         param_defaults = (1.0, 1.0, 1.0, 1.0, 0.0)
+        damage_cases = (1, 2, 3, 4, 5, 6)
         inputs = ()
         input_names = ()
 

@@ -42,7 +42,7 @@ def test_check_json_is_one_document_with_margins():
     (("check", "ref_servo", "noloop"), "model 'ref_servo' has no loop 'noloop'; loops: pitch"),
     (("build", "nosuch"), "unknown model 'nosuch'"),
     (("sim", "nosuch"), "unknown scenario 'nosuch'; scenarios:"),
-    (("sim", "ref-servo-step", "--duration", "-3"), "duration must be > 0 s"),
+    (("sim", "ref-servo-step", "--duration", "-3"), "argument --duration: must be in [1, 3600] s"),
     (("frobnicate",), "invalid choice: 'frobnicate'"),
     (("sim", "gtm-trim", "--gtm-data", "/nonexistent/gtm"), "--gtm-data /nonexistent/gtm: no "
                                                              "T2_polynomial_aerodatabase.mat there"),
