@@ -31,9 +31,11 @@ def rerun(campaign: Campaign | str | Path, key: str, out: Path | None = None) ->
     if len(matches) != 1:
         raise CampaignError(f"{'no' if not matches else 'more than one'} run of campaign {c.name} has key {key!r}")
     run = matches[0]
+    from ..argcheck import check_sim_out
+
+    out = check_sim_out(out or Path("out") / "campaigns" / c.name / "rerun" / run.key)  # before the flight
     build_models(c)
     s = get_scenario(run.scenario)
     res = s.run(**run.call_kwargs())
-    out = out or Path("out") / "campaigns" / c.name / "rerun" / run.key
     write_outputs(s, res, out, {"campaign": c.name, "key": run.key, "controller": run.controller, **run.call_kwargs()})
     return run, res, out

@@ -22,7 +22,9 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import math
 import re
+import shlex
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -162,13 +164,31 @@ class ScenarioAdapter:
         """The `ftgc-gen sim` line that reruns this call alone, where sim can express it."""
         if set(kwargs) - {"disturbances"} or controller is not None:
             return None
-        import shlex
-
-        cmd = f"ftgc-gen sim {self.name} --duration {_fmt(duration_s)}"
-        cmd += f" --damage {shlex.quote(damage)}" if damage else ""
+        cmd = f"ftgc-gen sim {shlex.quote(self.name)} --duration {_fmt(duration_s)}"
+        cmd += f" --damage {shlex.quote(damage)}" if damage else ""  # quoted: safe to paste into a shell
         if "disturbances" in kwargs:
             cmd += " " + " ".join(shlex.quote(a) for a in disturbance_spec(kwargs["disturbances"]).cli_args())
         return cmd
+
+    def bad_argument(self, name: str, value: Any) -> str:
+        """Why ``value`` cannot be the scenario's keyword argument ``name`` ('' if it can): its type follows the
+        argument's default (a number where the default is a number, finite), checked at load, not per run."""
+        default = self.arguments.get(name)
+        if default is None:
+            return ""
+        if isinstance(default, bool):
+            return "" if isinstance(value, bool) else f"{value!r} is not true or false (the default is {default!r})"
+        if isinstance(default, (int, float)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                return f"{value!r} is not a number (the default is {default!r})"
+            if not math.isfinite(value):
+                return f"{value!r} is not a finite number"
+            if isinstance(default, int) and not isinstance(value, int):
+                return f"{value!r} is not a whole number (the default is {default!r})"
+            return ""
+        if isinstance(default, str) and not isinstance(value, str):
+            return f"{value!r} is not text (the default is {default!r})"
+        return ""
 
 
 def disturbance_spec(table: dict[str, Any] | None, where: str = "[disturbances]") -> Any:

@@ -4,7 +4,9 @@ Grammar (a subset of Python's expression syntax, interpreted here node by node, 
   names (metrics), numbers, strings, True/False (also true/false), and/or/not, comparisons (chained too),
   + - * / %, unary -, and the calls abs(x), min(a, b, ...), max(a, b, ...), isfinite(x), isnan(x).
 Anything else (attributes, subscripts, lambdas, comprehensions, ** , keyword arguments, other calls) is refused
-when the expression is parsed, so a campaign file cannot run code.
+when the expression is parsed, so a campaign file cannot run code. Size is bounded where the file is loaded: at most
+_MAX_LEN characters, _MAX_DEPTH levels of nesting and _MAX_NODES terms; arithmetic takes numbers only (text can be
+compared, never repeated or formatted), so no criterion can exhaust memory or the stack.
 """
 
 from __future__ import annotations
@@ -38,7 +40,43 @@ _BINOPS: dict[type, Callable[[Any, Any], Any]] = {ast.Add: operator.add, ast.Sub
                                                   ast.Mod: operator.mod}
 _CMPOPS: dict[type, Callable[[Any, Any], bool]] = {ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt,
                                                    ast.GtE: operator.ge, ast.Eq: operator.eq, ast.NotEq: operator.ne}
-_MAX_LEN = 2000  # a criterion is a line or two; this bounds parse time and recursion depth
+_MAX_LEN = 2000  # a criterion is a line or two; this bounds parse time
+_MAX_DEPTH = 40  # nesting levels of the expression tree (the evaluator recurses once per level)
+_MAX_NODES = 500  # terms of the expression tree
+
+
+def _bounded(text: str) -> ast.AST:
+    """Parse with the nesting checked first on the text (the parser itself recurses per unary sign or bracket)."""
+    depth = run = 0
+    for ch in text:
+        if ch in "([":
+            depth += 1
+        elif ch in ")]":
+            depth -= 1
+        run = run + 1 if ch in "-+~" else (run if ch.isspace() else 0)
+        if depth > _MAX_DEPTH or run > _MAX_DEPTH:
+            raise CriteriaError(f"success criteria nested deeper than {_MAX_DEPTH} levels")
+    try:
+        tree = ast.parse(text, mode="eval")
+    except SyntaxError as exc:
+        raise CriteriaError(f"success criteria {text!r}: syntax error at column {exc.offset}") from None
+    except (RecursionError, MemoryError):
+        raise CriteriaError(f"success criteria nested deeper than {_MAX_DEPTH} levels") from None
+    nodes = 0
+    todo = [(tree.body, 1)]
+    while todo:  # iterative: the depth is measured without recursing into it
+        node, d = todo.pop()
+        nodes += 1
+        if d > _MAX_DEPTH:
+            raise CriteriaError(f"success criteria nested deeper than {_MAX_DEPTH} levels")
+        if nodes > _MAX_NODES:
+            raise CriteriaError(f"success criteria has more than {_MAX_NODES} terms")
+        todo.extend((c, d + 1) for c in ast.iter_child_nodes(node))
+    return tree
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float))  # bool is an int: True + 1 is allowed, 'ab' * 3 is not
 
 
 class Criteria:
@@ -50,10 +88,7 @@ class Criteria:
         if len(text) > _MAX_LEN:
             raise CriteriaError(f"success criteria longer than {_MAX_LEN} characters")
         self.text = " ".join(text.split())
-        try:
-            tree = ast.parse(self.text, mode="eval")
-        except SyntaxError as exc:
-            raise CriteriaError(f"success criteria {self.text!r}: syntax error at column {exc.offset}") from None
+        tree = _bounded(self.text)
         self.names: set[str] = set()
         self._check(tree.body)
         self._tree = tree.body
@@ -65,6 +100,10 @@ class Criteria:
         elif isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.Not, ast.USub, ast.UAdd)):
             self._check(node.operand)
         elif isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
+            for side in (node.left, node.right):
+                if isinstance(side, ast.Constant) and isinstance(side.value, str):
+                    raise CriteriaError(f"success criteria {self.text!r}: arithmetic on text "
+                                        f"({ast.unparse(node)!r}) not allowed; text can only be compared")
             self._check(node.left)
             self._check(node.right)
         elif isinstance(node, ast.Compare) and all(type(o) in _CMPOPS for o in node.ops):
@@ -101,7 +140,7 @@ class Criteria:
                                 f"metrics: {', '.join(sorted(metrics))}")
         try:
             return bool(self._eval(self._tree, metrics))
-        except (TypeError, ValueError, ZeroDivisionError, OverflowError) as exc:
+        except (TypeError, ValueError, ZeroDivisionError, OverflowError, MemoryError, RecursionError) as exc:
             raise CriteriaError(f"success criteria {self.text!r}: {type(exc).__name__}: {exc}") from None
 
     def _eval(self, node: ast.AST, m: Mapping[str, Any]) -> Any:
@@ -113,7 +152,11 @@ class Criteria:
             v = self._eval(node.operand, m)
             return (not v) if isinstance(node.op, ast.Not) else (-v if isinstance(node.op, ast.USub) else +v)
         if isinstance(node, ast.BinOp):
-            return _BINOPS[type(node.op)](self._eval(node.left, m), self._eval(node.right, m))
+            a, b = self._eval(node.left, m), self._eval(node.right, m)
+            if not (_is_number(a) and _is_number(b)):
+                raise TypeError(f"arithmetic needs numbers, got {type(a).__name__} and {type(b).__name__} "
+                                f"in {ast.unparse(node)!r}")
+            return _BINOPS[type(node.op)](a, b)
         if isinstance(node, ast.Compare):
             left = self._eval(node.left, m)
             for op, c in zip(node.ops, node.comparators):

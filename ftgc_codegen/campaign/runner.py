@@ -10,12 +10,15 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import logging
+import re
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
+from ..argcheck import SIM_DURATION_S, check_out_dir
 from ..errors import FtgcError
+from .adapter import CampaignError
 from .criteria import Criteria
 from .spec import Campaign, Run
 from .store import FolderLock, ResultStore
@@ -34,6 +37,8 @@ def outcome(criteria: Criteria, error: str, metrics: dict[str, Any]) -> tuple[st
         return ("success" if criteria.evaluate(metrics) else "failure"), ""
     except FtgcError as exc:
         return "error", str(exc)
+    except Exception as exc:  # never lose a finished run to its evaluation: the row records why
+        return "error", f"success criteria: {type(exc).__name__}: {str(exc)[:200]}"
 
 
 def own_metrics(metrics: dict[str, Any], suffix: str, suffixes: list[str]) -> dict[str, Any]:
@@ -68,6 +73,19 @@ def make_row(c: Campaign, run: Run, res: dict[str, Any], text_params: set[str]) 
     return row
 
 
+def _safe_row(c: Campaign, run: Run, res: dict[str, Any], text_params: set[str]) -> dict[str, Any]:
+    """make_row, and if that fails (a defect), still a row: the run's identity and the reason, never nothing."""
+    try:
+        return make_row(c, run, res, text_params)
+    except Exception as exc:
+        msg = f"making the row failed: {type(exc).__name__}: {str(exc)[:200]}"
+        return {"key": run.key, "index": run.index, "campaign": c.name, "scenario": run.scenario,
+                "controller": run.controller, "damage": run.damage, "kwargs": json.dumps(run.kwargs, sort_keys=True),
+                "duration_s": run.duration_s, "outcome": "error", "success": False, "error": msg,
+                "run_error": msg, "wall_s": float(res.get("wall_s", 0.0) or 0.0), "worker": str(res.get("worker", "")),
+                "finished_utc": _dt.datetime.now(_dt.timezone.utc).isoformat()}
+
+
 def metrics_of(row: dict[str, Any]) -> dict[str, Any]:
     return {k[2:]: v for k, v in row.items() if k.startswith("m.") and v is not None}
 
@@ -90,16 +108,40 @@ def build_models(c: Campaign) -> None:
         build(m)
 
 
+SCHEDULER_ADDRESS = re.compile(r"(?:(?:tcp|tls)://)?(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9][A-Za-z0-9.-]*):(\d{1,5})")
+
+
+def check_scheduler_address(address: str) -> str:
+    """A Dask scheduler address: [tcp:// | tls://]HOST:PORT (checked before any work is done)."""
+    m = SCHEDULER_ADDRESS.fullmatch(address or "")
+    if not m or not 1 <= int(m.group(1)) <= 65535:
+        raise FtgcError(f"--scheduler {address!r} is not a scheduler address; give [tcp:// or tls://]HOST:PORT, "
+                        "e.g. tls://127.0.0.1:8786")
+    return address
+
+
 def _client(scheduler: str | None, workers: int, connect_timeout_s: float) -> tuple[Any, Any]:
+    """A client of the given scheduler, or of a new LocalCluster that only this process can use: TLS with mutual
+    authentication on fresh temporary credentials (Security.temporary(): a new CA and key each time, held in this
+    process and handed to its workers only), bound to 127.0.0.1, no dashboard. Another local user (or any client
+    without those credentials) cannot attach to it or run code on its workers (docs/campaigns.md, "Security")."""
     from dask.distributed import Client, LocalCluster
+    from distributed.security import Security
 
     if scheduler:
-        try:
+        check_scheduler_address(scheduler)
+        try:  # the scheduler's own security: Dask's configuration (distributed.comm.tls.*) or its security loader
             return Client(scheduler, timeout=f"{connect_timeout_s}s"), None
-        except (OSError, TimeoutError) as exc:
-            raise FtgcError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:
+            first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise FtgcError(f"cannot reach the Dask scheduler at {scheduler}: {first}") from None
+    import dask
+
+    # the scheduler's HTTP server (it always starts one) answers only /health: no dashboard, no state to read
+    with dask.config.set({"distributed.scheduler.http.routes": ["distributed.http.health"]}):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               protocol="tls://", security=Security.temporary(), dashboard_address=None,
+                               silence_logs=logging.ERROR)
     return Client(cluster), cluster
 
 
@@ -108,9 +150,17 @@ def run_campaign(c: Campaign, out: Path, *, scheduler: str | None = None, worker
                  report: bool = True, connect_timeout_s: float = 15.0, retry_errors: bool = False) -> Summary:
     """Execute the runs of ``c`` not yet in ``out``/results.parquet (at most ``limit`` of them) and report."""
     out = Path(out)
+    if scheduler and client is None:
+        check_scheduler_address(scheduler)
+    check_out_dir(out, "--out")  # a file, a read-only folder or a too-long name: refused before any work
     store = ResultStore(out)
     order = {r.key: r.index for r in c.runs}
     with FolderLock(out):
+        others = {n: k for n, k in store.campaigns().items() if n != c.name}
+        if others:
+            name, n = next(iter(others.items()))
+            raise CampaignError(f"{out} holds the results of another campaign ({name!r}, {n} row{'s' * (n != 1)}); "
+                                "give this one another --out, or move them away")
         done = store.keys(with_run_errors=not retry_errors)
         todo = [r for r in c.runs if r.key not in done]
         skipped = len(c.runs) - len(todo)
@@ -128,6 +178,7 @@ def run_campaign(c: Campaign, out: Path, *, scheduler: str | None = None, worker
                 client, cluster = _client(scheduler, workers, connect_timeout_s)
             try:
                 n_workers = _n_workers(client)
+                check_report_metrics(c, _probe(c, todo, client))
                 _execute(c, todo, client, store, progress)
             finally:
                 if own:
@@ -137,6 +188,10 @@ def run_campaign(c: Campaign, out: Path, *, scheduler: str | None = None, worker
         wall = time.perf_counter() - t0
         store.consolidate(order)
         rows = [r for r in store.read() if r["key"] in order]
+        if not todo and rows:  # nothing flown now: the stored rows say which metrics there are
+            check_report_metrics(c, {k.label: {m[2:] for r in rows if r["controller"] == k.label
+                                               for m, v in r.items() if m.startswith("m.") and v is not None}
+                                     for k in c.controllers})
     remaining = len(c.runs) - len(rows)
     reevaluate(c, rows)
     counts: dict[str, dict[str, int]] = {}
@@ -150,6 +205,46 @@ def run_campaign(c: Campaign, out: Path, *, scheduler: str | None = None, worker
 
         s.report = write_report(c, rows, out, s)
     return s
+
+
+def _probe(c: Campaign, todo: list[Run], client: Any) -> dict[str, set[str]]:
+    """Each controller's metric names, from one short flight of its first run on the cluster (a worker, so a crash
+    costs a worker, not the campaign); a controller whose probe cannot fly is left out."""
+    from .worker import probe_metrics
+
+    by_label: dict[str, Run] = {}
+    for r in todo:
+        by_label.setdefault(r.controller, r)
+    probes: dict[str, Any] = {}
+    for r in by_label.values():
+        call = r.call_key or r.key
+        if call not in probes:
+            probes[call] = client.submit(probe_metrics, r.to_dict(), SIM_DURATION_S[0], pure=False,
+                                         key=f"ftgc-probe-{call}")
+    out: dict[str, set[str]] = {}
+    suffixes = [k.metrics_suffix for k in c.controllers]
+    for label, r in by_label.items():
+        try:
+            names = probes[r.call_key or r.key].result(timeout=600)
+        except Exception:  # the worker died or the probe timed out: the runs will show why
+            names = None
+        if names is not None:
+            out[label] = set(own_metrics(dict.fromkeys(names, 0), r.metrics_suffix, suffixes))
+    return out
+
+
+def check_report_metrics(c: Campaign, names: dict[str, set[str]]) -> None:
+    """[report] worst_by and histograms name metrics the runs report (a typo would be a silent empty column)."""
+    if not names:
+        return
+    known = set().union(*names.values())
+    asked = ([("worst_by", c.report.worst_by)] if c.report.worst_by else []) + \
+        [("histograms", h) for h in c.report.histograms]
+    for key, m in asked:
+        if m not in known:
+            where = f" {c.path}:" if c.path is not None else ""
+            raise CampaignError(f"{where} [report] {key}: {m!r} is not a metric of scenario {c.scenario!r}; "
+                                f"metrics: {', '.join(sorted(known))}".lstrip())
 
 
 def _n_workers(client: Any) -> int:
@@ -184,7 +279,7 @@ def _execute(c: Campaign, todo: list[Run], client: Any, store: ResultStore, prog
                 exc = fut.exception()
                 res = {"error": f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"[:500],
                        "metrics": {}, "wall_s": 0.0}
-            buf.extend(make_row(c, run, res, text) for run in runs)
+            buf.extend(_safe_row(c, run, res, text) for run in runs)
             fut.release()
             bar.update(len(runs))
             errors += sum(b["outcome"] == "error" for b in buf[-len(runs):])

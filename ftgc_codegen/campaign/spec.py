@@ -12,6 +12,8 @@ import hashlib
 import itertools
 import json
 import math
+import re
+import shlex
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from ..argcheck import DURATION_WHY, SIM_DURATION_S, check_range
 from ..errors import FtgcError
 from .adapter import CampaignError, ScenarioAdapter, check_name, disturbance_spec, scenario_kwargs
 from .criteria import Criteria
@@ -29,12 +32,18 @@ else:  # Python 3.10: the same parser, as a package
     import tomli as tomllib
 
 MAX_RUNS = 100_000
+MAX_FILE_BYTES = 1_000_000  # a campaign file is a page or two; a grid of 100 000 runs takes a few lines
 SAMPLINGS = ("grid", "monte-carlo")
 CAMPAIGN_KEYS = {"name", "description", "scenario", "sampling", "samples", "seed", "duration_s", "damage",
                  "success", "controllers", "models"}
 REPORT_KEYS = {"map", "histograms", "worst_by", "worst_order", "worst", "bins"}
 GRID_FORMS = ("values", "linspace", "same_as", "value")
 MC_FORMS = ("values", "choice", "uniform", "normal", "linspace", "same_as", "value")
+
+
+def _keys(keys: list[str]) -> str:
+    """Keys for a one-line message: plain ones as they are, anything else quoted (a key may hold a newline)."""
+    return ", ".join(k if re.fullmatch(r"[\w.-]+", k) else repr(k) for k in keys)
 
 
 def _is_num(v: Any) -> bool:
@@ -91,7 +100,7 @@ def _parameter(name: str, spec: Any, sampling: str) -> Parameter:
     extra = sorted(set(spec) - set(MC_FORMS) - {"min", "max"})
     if extra or len(forms) != 1:
         raise CampaignError(f"{where}: give exactly one of {', '.join(MC_FORMS)} (plus min/max for normal); "
-                            f"got {', '.join(sorted(spec)) or 'nothing'}")
+                            f"got {_keys(sorted(spec)) or 'nothing'}")
     form = forms[0]
     allowed = GRID_FORMS if sampling == "grid" else MC_FORMS
     if form not in allowed:
@@ -233,21 +242,31 @@ class Campaign:
         # one call that flies every controller (metrics_suffix) is rerun by sim as it is
         ctrl = None if len(self.controllers) == 1 or run.metrics_suffix else run.controller
         sim = self.adapters[run.scenario].sim_command(run.damage, run.kwargs, run.duration_s, ctrl)
-        where = str(self.path) if self.path is not None else "CAMPAIGN.toml"
-        return sim or f"ftgc-gen campaign {where} --rerun {run.key}"
+        where = shlex.quote(str(self.path)) if self.path is not None else "CAMPAIGN.toml"
+        return sim or f"ftgc-gen campaign {where} --rerun {shlex.quote(run.key)}"  # quoted: safe to paste
 
 
 def load_campaign(path: str | Path) -> Campaign:
     """Read and check a campaign file; every error is one line that names the file and the offending entry."""
     path = Path(path)
     try:
-        text = path.read_text()
+        raw = path.read_bytes()
     except OSError as exc:
         raise CampaignError(f"cannot read campaign file {path}: {exc.strerror}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise CampaignError(f"{path}: a campaign file is at most {MAX_FILE_BYTES // 1000} kB, this one "
+                            f"{len(raw) // 1000} kB")
     try:
-        doc = tomllib.loads(text)
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        enc = "UTF-16" if raw[:2] in (b"\xff\xfe", b"\xfe\xff") else "not UTF-8"
+        raise CampaignError(f"{path}: TOML files are UTF-8 text, this one is {enc}; save it as UTF-8") from None
+    try:
+        doc = tomllib.loads(text.removeprefix("\ufeff"))
     except tomllib.TOMLDecodeError as exc:
-        raise CampaignError(f"{path}: not valid TOML ({exc})") from None
+        raise CampaignError(f"{path}: not valid TOML ({str(exc).splitlines()[0]})") from None
+    except RecursionError:
+        raise CampaignError(f"{path}: not valid TOML (nested too deeply)") from None
     try:
         return from_dict(doc, path)
     except FtgcError as exc:
@@ -258,14 +277,14 @@ def from_dict(doc: dict[str, Any], path: Path | None = None) -> Campaign:
     """The Python API: the same checks as a file, from a dict of the file's tables."""
     unknown = sorted(set(doc) - {"campaign", "parameters", "report", "disturbances"})
     if unknown:
-        raise CampaignError(f"unknown table(s) {', '.join(unknown)}; a campaign has [campaign], [parameters], "
+        raise CampaignError(f"unknown table(s) {_keys(unknown)}; a campaign has [campaign], [parameters], "
                             "[report] and optionally [disturbances]")
     c = doc.get("campaign")
     if not isinstance(c, dict):
         raise CampaignError("missing [campaign] table (name, scenario, success, ...)")
     bad = sorted(set(c) - CAMPAIGN_KEYS)
     if bad:
-        raise CampaignError(f"unknown [campaign] key(s) {', '.join(bad)}; keys: {', '.join(sorted(CAMPAIGN_KEYS))}")
+        raise CampaignError(f"unknown [campaign] key(s) {_keys(bad)}; keys: {', '.join(sorted(CAMPAIGN_KEYS))}")
     for k in ("name", "scenario", "success"):
         if k not in c:
             raise CampaignError(f"[campaign] needs {k}")
@@ -312,8 +331,13 @@ def from_dict(doc: dict[str, Any], path: Path | None = None) -> Campaign:
             if not adapters[k.scenario].accepts_disturbances:
                 raise CampaignError(f"[disturbances]: scenario {k.scenario!r} takes no disturbances")
     duration = c.get("duration_s", adapters[controllers[0].scenario].default_duration_s)
-    if not (_is_num(duration) and math.isfinite(duration) and duration > 0):
-        raise CampaignError(f"[campaign] duration_s must be a number > 0, got {duration!r}")
+    if not _is_num(duration):
+        raise CampaignError(f"[campaign] duration_s must be a number of seconds, got {duration!r}")
+    try:
+        check_range(float(duration), "[campaign] duration_s", *SIM_DURATION_S, "s", DURATION_WHY)
+    except (FtgcError, OverflowError) as exc:
+        raise CampaignError(str(exc) if isinstance(exc, FtgcError) else
+                            f"[campaign] duration_s must be a number of seconds, got {duration!r}") from None
 
     raw = doc.get("parameters", {})
     if not isinstance(raw, dict):
@@ -357,15 +381,22 @@ def _controllers(spec: Any, scenario: str) -> list[Controller]:
             raise CampaignError(f"[campaign] controllers: each entry is a name or a table with a label, got {e!r}")
         bad = sorted(set(e) - {"label", "scenario", "controller", "args", "metrics_suffix"})
         if bad:
-            raise CampaignError(f"[campaign] controllers: unknown key(s) {', '.join(bad)} in {e['label']!r}")
-        args = dict(e.get("args", {}))
+            raise CampaignError(f"[campaign] controllers: unknown key(s) {_keys(bad)} in {e['label']!r}")
+        label = check_name(e["label"], "controller label")
+        args = e.get("args", {})
+        if not isinstance(args, dict):
+            raise CampaignError(f"[campaign] controllers: args of {label!r} must be a table of scenario arguments")
+        args = dict(args)
         if "controller" in e:
+            if not isinstance(e["controller"], str):
+                raise CampaignError(f"[campaign] controllers: controller of {label!r} must be a name")
             args["controller"] = e["controller"]
+        if not isinstance(e.get("scenario", scenario), str):
+            raise CampaignError(f"[campaign] controllers: scenario of {label!r} must be a scenario name")
         suffix = e.get("metrics_suffix", "")
         if not isinstance(suffix, str):
             raise CampaignError(f"[campaign] controllers: metrics_suffix of {e['label']!r} must be a string")
-        out.append(Controller(check_name(e["label"], "controller label"), e.get("scenario", scenario), args,
-                              suffix))
+        out.append(Controller(label, e.get("scenario", scenario), args, suffix))
     if len({k.label for k in out}) != len(out):
         raise CampaignError("[campaign] controllers: labels must differ")
     if any(k.metrics_suffix for k in out) and not all(k.metrics_suffix for k in out):
@@ -378,7 +409,7 @@ def _report(r: Any, params: list[Parameter], success: Criteria) -> ReportSpec:
         raise CampaignError("[report] must be a table")
     bad = sorted(set(r) - REPORT_KEYS)
     if bad:
-        raise CampaignError(f"unknown [report] key(s) {', '.join(bad)}; keys: {', '.join(sorted(REPORT_KEYS))}")
+        raise CampaignError(f"unknown [report] key(s) {_keys(bad)}; keys: {', '.join(sorted(REPORT_KEYS))}")
     swept = [p.name for p in params if p.swept]
     m = r.get("map", swept[:2])
     if not (isinstance(m, list) and len(m) <= 2 and all(isinstance(x, str) for x in m)):
@@ -407,6 +438,11 @@ def _check_values(c: Campaign) -> None:
     for p in c.parameters:
         for ad in c.adapters.values():
             k = ad.kind(p.name)
+            if k == "argument":
+                for v in p.endpoints():
+                    why = ad.bad_argument(p.name, v)
+                    if why:
+                        raise CampaignError(f"[parameters] {p.name}: {why}")
             if k in ("onset", "item_onset"):
                 for v in p.endpoints():
                     if not (_is_num(v) and math.isfinite(v) and v >= 0):
@@ -415,9 +451,12 @@ def _check_values(c: Campaign) -> None:
                 for v in p.endpoints():
                     disturbance_spec({**c.disturbances, p.name: v}, f"[parameters] {p.name} = {v!r}")
             elif k in ("damage", "stuck"):
+                words = ("hold", "min", "max") if k == "stuck" else ("out",) if p.name.startswith("engine") else ()
                 for v in p.endpoints():
-                    if isinstance(v, bool) or (k == "stuck" and isinstance(v, str) and v not in ("hold", "min", "max")):
-                        raise CampaignError(f"[parameters] {p.name}: bad value {v!r}")
+                    # a number, or one of the words: text is never spliced into the damage string as it is
+                    if isinstance(v, bool) or not (_is_num(v) or v in words):
+                        what = f"a number or {', '.join(map(repr, words))}" if words else "a number"
+                        raise CampaignError(f"[parameters] {p.name}: bad value {v!r} ({what})")
                     try:
                         ad.validate_damage(ad.call({p.name: v})[0])
                     except FtgcError as exc:

@@ -248,6 +248,10 @@ def write_report(c: Campaign, rows: list[dict[str, Any]], out: Path, summary: Su
         md += [f"| {n} | {m.replace('|', '/')} |" for m, n in sorted(errs.items(), key=lambda kv: -kv[1])] + [""]
     md += ["Results: `results.parquet` (one row per run: `p.*` parameters, `m.*` metrics, outcome, error, wall_s).",
            ""]
+    made = set(hists) | ({png} if png else set())
+    for old in [*out.glob("hist_*.png"), *out.glob("survivability_*.png")]:
+        if old.name not in made:  # an earlier report's picture of a metric or map no longer asked for
+            old.unlink(missing_ok=True)
     path = out / "report.md"
     path.write_text("\n".join(md))
     return path

@@ -10,6 +10,7 @@ import math
 import os
 import socket
 import time
+import warnings
 from typing import Any
 
 import numpy as np
@@ -40,7 +41,9 @@ def execute(run: dict[str, Any]) -> dict[str, Any]:
         kw = dict(scenario_kwargs(run["kwargs"]), duration_s=run["duration_s"])
         if run["accepts_damage"]:
             kw["damage"] = run["damage"]
-        res = s.run(**kw)
+        with warnings.catch_warnings(), np.errstate(all="ignore"):  # NaN metrics are the result, not warnings
+            warnings.simplefilter("ignore", RuntimeWarning)
+            res = s.run(**kw)
         metrics = scalar_metrics(res.metrics)
         bad = sorted(k for k, v in metrics.items() if isinstance(v, float) and math.isinf(v))
         row["metrics"] = metrics
@@ -51,3 +54,19 @@ def execute(run: dict[str, Any]) -> dict[str, Any]:
         row["error"] = f"{type(exc).__name__}: {msg}"[:500]
     row["wall_s"] = time.perf_counter() - t0
     return row
+
+
+def probe_metrics(run: dict[str, Any], duration_s: float) -> list[str] | None:
+    """The metric names a run reports, from a short flight of it (None if it cannot fly: its runs will say why)."""
+    try:
+        from ..scenarios import get_scenario
+
+        kw = dict(run["kwargs"], duration_s=duration_s)
+        if run["accepts_damage"]:
+            kw["damage"] = run["damage"]
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore", RuntimeWarning)
+            res = get_scenario(run["scenario"]).run(**kw)
+        return sorted(scalar_metrics(res.metrics))
+    except Exception:
+        return None

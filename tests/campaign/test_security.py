@@ -1,0 +1,112 @@
+"""The campaign's own Dask cluster admits only its own client (issue 13, group 4), and the output folder's lock is
+race-free when campaigns start at once on a stale lock (group 5: 11 of 60 trials took it twice)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from ftgc_codegen.campaign.runner import _client, check_scheduler_address
+from ftgc_codegen.campaign.store import FolderLock
+from ftgc_codegen.errors import FtgcError
+
+
+def _attach(address: str, security=None) -> str:
+    from dask.distributed import Client
+
+    try:
+        with Client(address, timeout="5s", security=security) as c:
+            c.submit(sum, [1, 2]).result(timeout=10)  # what an intruder would do: run code on the workers
+        return "attached"
+    except Exception as exc:  # noqa: BLE001 - any refusal will do; which one depends on the transport
+        return type(exc).__name__
+
+
+def test_the_projects_cluster_refuses_clients_without_its_credentials() -> None:
+    from distributed.security import Security
+
+    client, cluster = _client(None, 1, 15.0)
+    try:
+        addr = cluster.scheduler_address
+        assert addr.startswith("tls://127.0.0.1:")
+        assert client.submit(sum, [1, 2]).result(timeout=30) == 3  # its own client works
+        assert _attach(addr) != "attached"  # no credentials
+        assert _attach(addr.replace("tls://", "tcp://")) != "attached"  # plain TCP to the TLS port
+        assert _attach(addr, Security.temporary()) != "attached"  # TLS, but credentials of another CA
+        # its HTTP server (loopback) shows nothing but /health: no dashboard, no task or worker state
+        import urllib.error
+        import urllib.request
+
+        port = cluster.scheduler.http_server.port
+        for page, ok in (("health", True), ("status", False), ("json/counts.json", False), ("info/main/workers.html",
+                                                                                           False)):
+            try:
+                with urllib.request.urlopen(f"http://127.0.0.1:{port}/{page}", timeout=10) as r:
+                    assert ok and r.status == 200, page
+            except urllib.error.HTTPError as exc:
+                assert not ok and exc.code == 404, (page, exc.code)
+    finally:
+        client.close()
+        cluster.close()
+
+
+@pytest.mark.parametrize("address", ["notanaddress", "tcp://", "tcp://127.0.0.1", "tcp://127.0.0.1:99999",
+                                     "http://127.0.0.1:8786", "tcp://127.0.0.1:8786/x", ""])
+def test_a_scheduler_address_is_checked_before_any_work(address: str) -> None:
+    with pytest.raises(FtgcError, match="is not a scheduler address; give"):
+        check_scheduler_address(address)
+
+
+@pytest.mark.parametrize("address", ["tcp://127.0.0.1:8786", "tls://10.0.0.5:8786", "localhost:8786",
+                                     "tls://[::1]:8786", "tcp://sched.example.org:1"])
+def test_scheduler_addresses_that_are_addresses_pass(address: str) -> None:
+    assert check_scheduler_address(address) == address
+
+
+def test_campaigns_started_at_once_on_a_stale_lock_take_it_once(tmp_path: Path) -> None:
+    """Four starts at once (threads: the lock is per open file, so threads contend as processes do), 60 rounds."""
+    from ftgc_codegen.campaign.adapter import CampaignError
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
+                          text=True).stdout.strip()  # a pid that has exited: the stale owner
+    for _ in range(60):
+        (tmp_path / ".campaign.lock").write_text(dead)
+        start, wins, lock = threading.Barrier(4), [], threading.Lock()
+
+        def contend(start: threading.Barrier = start, wins: list = wins, lock: threading.Lock = lock) -> None:
+            start.wait()
+            try:
+                with FolderLock(tmp_path):
+                    with lock:
+                        wins.append(1)
+                    time.sleep(0.02)  # hold it while the others try
+            except CampaignError:
+                with lock:
+                    wins.append(0)
+
+        threads = [threading.Thread(target=contend) for _ in range(4)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        assert sorted(wins) == [0, 0, 0, 1]
+
+
+def test_the_lock_is_refused_with_the_owners_pid_and_released_on_exit(tmp_path: Path) -> None:
+    from ftgc_codegen.campaign.adapter import CampaignError
+
+    with FolderLock(tmp_path):
+        holder = subprocess.run([sys.executable, "-c", "from pathlib import Path\n"
+                                 "from ftgc_codegen.campaign.store import FolderLock\n"
+                                 f"FolderLock(Path({str(tmp_path)!r})).__enter__()"], capture_output=True, text=True)
+        assert f"is in use by campaign process {__import__('os').getpid()}" in holder.stderr
+    with FolderLock(tmp_path):  # released: taken again
+        pass
+    with pytest.raises(CampaignError):
+        with FolderLock(tmp_path), FolderLock(tmp_path):  # two holders in one process are refused too
+            pass
