@@ -9,6 +9,7 @@ CLI rows also assert a non-zero exit and no traceback.
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
@@ -197,7 +198,8 @@ def _lib_other_sources(root: Path, tmp: Path) -> str:
     mf.write_text(mf.read_text().replace("Q_WEIGHT = 1.0", "Q_WEIGHT = 2.0"))
     assert _cli(r, ("build", "ref_scalar")).returncode == 0
     new = next(p for p in (r / "build" / "ref_scalar").glob("*.so") if p != old)
-    shutil.copy2(old, new)  # a stale library dropped in place of the current one
+    shutil.copy2(old, new)  # a stale library dropped in place of the current one, with its build record
+    shutil.copy2(old.with_name(old.name + ".sha256"), new.with_name(new.name + ".sha256"))
     return _py(r, "from ftgc_codegen import load_controller\nload_controller('ref_scalar')").replace(str(r), "{ROOT}")
 
 
@@ -214,6 +216,273 @@ def _runtime(bad: float) -> Callable[[Path, Path], str]:
         assert np.all(np.isfinite(u)) and np.array_equal(u, held)  # the last finite output is held
         return f"status {ctrl.status}, telemetry pitch.status {ctrl.telemetry['pitch.status']:g}, output held"
     return run
+
+
+# ------------------------------------------------------------------------- issue 13: trust nothing on disk
+LOAD_SERVO = "from ftgc_codegen import load_controller\nload_controller('ref_servo')"
+LOAD_SCALAR = "from ftgc_codegen import load_controller\nload_controller('ref_scalar')"
+EVIL_C = ('#include <stdio.h>\n__attribute__((constructor)) static void evil(void) {{ FILE *f = fopen("{mark}", "w");'
+          ' if (f) fclose(f); }}\n')
+
+
+def _layout_edit(edit: Callable[[dict, Path], None]) -> Callable[[Path, Path], str]:
+    def run(root: Path, tmp: Path) -> str:
+        r = _fresh_copy(tmp)
+        p = r / "generated" / "ref_servo" / "manifest.json"
+        doc = json.loads(p.read_text())
+        edit(doc["layout"], r)
+        p.write_text(json.dumps(doc, indent=2, sort_keys=True) + "\n")
+        return _py(r, LOAD_SERVO).replace(str(r), "{ROOT}")
+    return run
+
+
+def _add_evil_source(lay: dict, r: Path) -> None:
+    (r / "generated" / "ref_servo" / "evil.c").write_text(EVIL_C.format(mark=r / "foreign-code-ran"))
+    lay["c_sources"].append("evil.c")
+
+
+def _lib_damaged(how: str) -> Callable[[Path, Path], str]:
+    def run(root: Path, tmp: Path) -> str:
+        r = _fresh_copy(tmp)
+        assert _cli(r, ("build", "ref_scalar")).returncode == 0
+        lib = next((r / "build" / "ref_scalar").glob("*.so"))
+        mark = tmp / "foreign-code-ran"
+        if how in ("truncated", "empty"):
+            os.truncate(lib, 2000 if how == "truncated" else 0)
+        elif how == "foreign":
+            (tmp / "evil.c").write_text(EVIL_C.format(mark=mark))
+            subprocess.run(["cc", "-shared", "-fPIC", "-o", str(lib), str(tmp / "evil.c")], check=True)
+        else:
+            lib.with_name(lib.name + ".sha256").unlink()
+        line = _py(r, LOAD_SCALAR)
+        assert not mark.exists(), "the foreign library's constructor ran"
+        return line.replace(str(r), "{ROOT}")
+    return run
+
+
+def _api(call: Callable[[], object]) -> Callable[[Path, Path], str]:
+    """A Python API row, in this process: the exception as Python would print its last line."""
+    def run(root: Path, tmp: Path) -> str:
+        from ftgc_codegen.errors import FtgcError
+
+        try:
+            call()
+        except FtgcError as exc:
+            return f"{type(exc).__module__}.{type(exc).__name__}: {exc}"
+        raise AssertionError("no error")
+    return run
+
+
+def _servo():  # -> GeneratedController
+    from ftgc_codegen.build import build
+    from ftgc_codegen.runtime import load_controller
+
+    build("ref_servo")
+    return load_controller("ref_servo")
+
+
+def _load(name: str) -> Callable[[], object]:
+    def call() -> object:
+        from ftgc_codegen.runtime import load_controller
+
+        return load_controller(name)
+    return call
+
+
+SMOKE_TEXT = (ROOT / "campaigns" / "smoke.toml").read_text() if (ROOT / "campaigns" / "smoke.toml").exists() else ""
+SMOKE_SUCCESS = next((ln for ln in SMOKE_TEXT.splitlines() if ln.startswith("success = ")), "")
+SERVO_CAMPAIGN = """[campaign]
+name = "servo"
+scenario = "ref-servo-step"
+duration_s = 2.0
+success = "status_min >= 0"
+[parameters]
+d = {d}
+[report]
+worst_by = "{worst_by}"
+"""
+
+
+def _campaign_file(text: str, *extra: str, encoding: str = "utf-8") -> Callable[[Path, Path], str]:
+    def run(root: Path, tmp: Path) -> str:
+        f = tmp / "c.toml"
+        f.write_bytes(text.encode(encoding))
+        return _one_line(_cli(root, ("campaign", str(f), "--out", str(tmp / "out"), "--no-progress", *extra)))
+    return run
+
+
+def _smoke(old: str, new: str) -> Callable[[Path, Path], str]:
+    assert not SMOKE_TEXT or old in SMOKE_TEXT, old
+    return _campaign_file(SMOKE_TEXT.replace(old, new, 1))
+
+
+def _campaign_store(fill: Callable[[Path], None]) -> Callable[[Path, Path], str]:
+    """campaigns/smoke.toml --report-only over an output folder prepared by ``fill`` (nothing is flown)."""
+    def run(root: Path, tmp: Path) -> str:
+        fill(tmp / "out")
+        f = tmp / "smoke.toml"
+        f.write_text(SMOKE_TEXT)
+        return _one_line(_cli(root, ("campaign", str(f), "--out", str(tmp / "out"), "--report-only")))
+    return run
+
+
+def _corrupt_results(out: Path) -> None:
+    from core.corrupt import silent_flip
+
+    from ftgc_codegen.campaign import ResultStore
+
+    s = ResultStore(out)
+    s.append([{"key": f"k{i}", "campaign": "smoke", "run_error": "", "m.x": 0.34 + 0.01 * i} for i in range(8)])
+    s.consolidate()
+    silent_flip(s.results, "m.x")
+
+
+def _foreign_part(out: Path) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    (out / "parts").mkdir(parents=True)
+    pq.write_table(pa.table({"x": [1.0]}), out / "parts" / "part-1.parquet")
+
+
+def _other_campaign(out: Path) -> None:
+    from ftgc_codegen.campaign import ResultStore
+
+    ResultStore(out).append([{"key": "0123456789abcdef", "campaign": "first", "run_error": ""}])
+
+
+def _sim_out(prepare: Callable[[Path], Path]) -> Callable[[Path, Path], str]:
+    def run(root: Path, tmp: Path) -> str:
+        out = prepare(tmp)
+        return _one_line(_cli(root, ("sim", "ref-servo-step", "--duration", "1", "--out", str(out))))
+    return run
+
+
+def _a_file(tmp: Path) -> Path:
+    (tmp / "afile").write_text("not a folder")
+    return tmp / "afile"
+
+
+def _foreign_files(tmp: Path) -> Path:
+    (tmp / "mine").mkdir()
+    (tmp / "mine" / "notes.txt").write_text("mine")
+    return tmp / "mine"
+
+
+# behaviour rows (no error): what now happens where the issue saw cross-talk, races, stale files or injection
+def _threads(root: Path, tmp: Path) -> str:
+    import threading
+
+    from ftgc_codegen.build import build
+    from ftgc_codegen.runtime import load_controller
+
+    build("ref_scalar")
+    c = load_controller("ref_scalar")
+    xs = [0.1, -0.5, 0.9, 1.7]
+    want = [-x * ((1 - x * x) + np.sqrt((1 - x * x) ** 2 + 1.0)) for x in xs]  # u*(x), q = r = 1
+    wrong = [0] * 4
+
+    def body(i: int) -> None:
+        for _ in range(20_000):
+            wrong[i] += abs(c.step([xs[i]])[0] - want[i]) > 1e-8
+
+    ts = [threading.Thread(target=body, args=(i,)) for i in range(4)]
+    for t in ts:
+        t.start()
+    for t in ts:
+        t.join()
+    return f"{sum(wrong)} of 80000 outputs belong to another thread's input"
+
+
+def _lock_race(root: Path, tmp: Path) -> str:
+    import threading
+    import time
+
+    from ftgc_codegen.campaign.adapter import CampaignError
+    from ftgc_codegen.campaign.store import FolderLock
+
+    twice = 0
+    for _ in range(60):
+        (tmp / ".campaign.lock").write_text("999999999")  # a stale lock: its owner is gone
+        start, wins = threading.Barrier(2), []
+
+        def contend(start: threading.Barrier = start, wins: list = wins) -> None:
+            start.wait()
+            try:
+                with FolderLock(tmp):
+                    wins.append(1)
+                    time.sleep(0.01)
+            except CampaignError:
+                pass
+
+        ts = [threading.Thread(target=contend) for _ in range(2)]
+        for t in ts:
+            t.start()
+        for t in ts:
+            t.join()
+        twice += len(wins) > 1
+    return f"two starts at once on a stale lock took it twice in {twice} of 60 trials"
+
+
+def _force_builds(root: Path, tmp: Path) -> str:
+    r = _fresh_copy(tmp)
+    env = dict(os.environ, PYTHONPATH=str(r))
+    env.pop("FTGC_ROOT", None)
+    cmd = [sys.executable, "-m", "ftgc_codegen.cli", "build", "--force", "ref_scalar"]
+    crashed = 0
+    for _ in range(3):
+        ps = [subprocess.Popen(cmd, cwd=r, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+              for _ in range(2)]
+        crashed += sum(p.wait(timeout=300) != 0 for p in ps)
+    check = _cli(r, ("build", "--check", "ref_scalar")).returncode
+    return f"two concurrent builds crashed {crashed} times in 3 rounds; build --check exit {check}"
+
+
+def _cluster(root: Path, tmp: Path) -> str:
+    from dask.distributed import Client
+
+    from ftgc_codegen.campaign.runner import _client
+
+    client, cluster = _client(None, 1, 15.0)
+    try:
+        try:
+            with Client(cluster.scheduler_address, timeout="5s") as c:
+                c.submit(sum, [1, 2]).result(timeout=10)
+            other = "attached"
+        except Exception as exc:  # noqa: BLE001
+            other = f"refused ({type(exc).__name__})"
+        return f"{cluster.scheduler_address.split(':')[0]} cluster; a client without its credentials: {other}"
+    finally:
+        client.close()
+        cluster.close()
+
+
+def _rerun_quoted(root: Path, tmp: Path) -> str:
+    from ftgc_codegen.campaign import from_dict
+    from ftgc_codegen.scenarios.base import Scenario, SimResult, register
+
+    register(Scenario("catalogue-test-mode", "test only", lambda duration_s=1.0, mode="a": SimResult({}, {}), 1.0))
+    c = from_dict({"campaign": {"name": "q", "scenario": "catalogue-test-mode", "success": "true"},
+                   "parameters": {"mode": ["a", "b"]}}, Path("my dir/c $(id).toml"))
+    return c.rerun_command(c.runs[0])
+
+
+def _sim_twice(root: Path, tmp: Path) -> str:
+    out = tmp / "out"
+    files = []
+    for name in ("ref-servo-step", "b747-fpa-doublet"):
+        p = _cli(root, ("sim", name, "--duration", "1", "--out", str(out)))
+        assert p.returncode == 0, p.stderr
+        files.append(json.loads((out / "run.json").read_text())["files"])
+    first_only = sorted(set(files[0]) - set(files[1]))
+    left = sorted(q.name for q in out.iterdir() if q.name in first_only)
+    assert sorted(q.name for q in out.iterdir()) == sorted(files[1])
+    return f"of the first run's own files ({', '.join(first_only)}) left beside the second's: {len(left)}"
+
+
+def _sim_short(root: Path, tmp: Path) -> str:
+    p = _cli(root, ("sim", "ref-servo-step", "--duration", "1", "--out", str(tmp / "out")))
+    return f"exit {p.returncode}, {len(p.stderr.strip().splitlines())} lines on stderr"
 
 
 CASES: dict[str, Callable[[Path, Path], str]] = {
@@ -240,8 +509,62 @@ CASES: dict[str, Callable[[Path, Path], str]] = {
     "lib-other-sources": _lib_other_sources,
     "runtime-nan-state": _runtime(np.nan),
     "runtime-inf-state": _runtime(np.inf),
+    # issue 13
+    "layout-c-source-added": _layout_edit(_add_evil_source),
+    "layout-buffers-shrunk": _layout_edit(lambda lay, r: lay.update(inputs=["theta"], telemetry=[])),
+    "layout-inputs-reordered": _layout_edit(lambda lay, r: lay["inputs"].reverse()),
+    "lib-truncated": _lib_damaged("truncated"),
+    "lib-empty": _lib_damaged("empty"),
+    "lib-foreign": _lib_damaged("foreign"),
+    "lib-no-record": _lib_damaged("no-record"),
+    "load-name-path": _api(_load("../models/ref_servo")),
+    "load-name-absolute": _api(_load("/tmp/ref_servo")),
+    "load-name-empty": _api(_load("")),
+    "step-complex": _api(lambda: _servo().step([0.1 + 1j, 0.0, 0.5, 0.7])),
+    "step-text": _api(lambda: _servo().step("1234")),
+    "gain-unknown-loop": _api(lambda: _servo().gain("nope")),
+    "gain-bad-index": _api(lambda: _servo().gain(99)),
+    "runtime-threads": _threads,
+    "build-concurrent-force": _force_builds,
+    "campaign-cluster-tls": _cluster,
+    "campaign-lock-race": _lock_race,
+    "campaign-scheduler-address": lambda r, t: _one_line(_cli(r, ("campaign", str(ROOT / "campaigns" / "smoke.toml"),
+                                                                  "--scheduler", "notanaddress"))),
+    "campaign-results-corrupt": _campaign_store(_corrupt_results),
+    "campaign-results-foreign": _campaign_store(_foreign_part),
+    "campaign-out-other-campaign": _campaign_store(_other_campaign),
+    "criteria-text-arithmetic": _smoke(SMOKE_SUCCESS, 'success = "\'ab\'*99999999999999 == \'c\'"'),
+    "criteria-too-deep": _smoke(SMOKE_SUCCESS, 'success = "' + "-" * 1990 + 'x<1"'),
+    "campaign-toml-utf16": _campaign_file(SMOKE_TEXT, encoding="utf-16"),
+    "campaign-duration-huge": _smoke("duration_s = 35.0", "duration_s = 1e308"),
+    "campaign-param-not-number": _smoke("elevator = [1.0, 0.5]", 'elevator = ["half", 1.0]'),
+    "campaign-argument-not-number": _campaign_file(SERVO_CAMPAIGN.format(d='["x"]', worst_by="u_final")),
+    "campaign-out-file": lambda r, t: _one_line(_cli(r, ("campaign", str(ROOT / "campaigns" / "smoke.toml"),
+                                                         "--out", str(_a_file(t))))),
+    "campaign-report-typo": _campaign_file(SERVO_CAMPAIGN.format(d="[0.5]", worst_by="theta_eror"), "--workers", "1"),
+    "campaign-rerun-quoted": _rerun_quoted,
+    "cli-sim-duration-inf": lambda r, t: _one_line(_cli(r, ("sim", "ref-servo-step", "--duration", "inf"))),
+    "cli-sim-duration-huge": lambda r, t: _one_line(_cli(r, ("sim", "ref-servo-step", "--duration", "1e308"))),
+    "cli-sim-duration-long": lambda r, t: _one_line(_cli(r, ("sim", "ref-servo-step", "--duration", "1e7"))),
+    "cli-sim-duration-short": lambda r, t: _one_line(_cli(r, ("sim", "ref-servo-step", "--duration", "1e-9"))),
+    "cli-sim-short-run": _sim_short,
+    "cli-trim-speed-huge": lambda r, t: _one_line(_cli(r, ("trim", "b747", "--alt", "3000", "--speed", "1e308"))),
+    "cli-sim-out-file": _sim_out(_a_file),
+    "cli-sim-out-readonly": _sim_out(lambda t: Path("/sys/ftgc-out")),
+    "cli-sim-out-long-name": _sim_out(lambda t: t / ("x" * 300)),
+    "cli-sim-out-foreign-files": _sim_out(_foreign_files),
+    "cli-sim-out-stale": _sim_twice,
+    "damage-stuck-twice": lambda r, t: _one_line(_cli(r, (*TRIM, "--damage", "rudder=stuck:2deg, rudder=stuck:max"))),
+    "damage-key-twice": lambda r, t: _one_line(_cli(r, (*TRIM, "--damage", "rudder=0.5, rudder=0.7"))),
+    "damage-stuck-overflow": lambda r, t: _one_line(_cli(r, (*TRIM, "--damage", "rudder=stuck:1e400deg"))),
+    "damage-stuck-range": lambda r, t: _one_line(_cli(r, (*TRIM, "--damage", "rudder=stuck:90deg"))),
+    "damage-underscore": lambda r, t: _one_line(_cli(r, (*TRIM, "--damage", "aero=1_000"))),
+    "damage-gtm-case": lambda r, t: _one_line(_cli(r, (*GTM_TRIM, "--damage", "case=99"))),
+    "damage-gtm-case-float": lambda r, t: _one_line(_cli(r, (*GTM_TRIM, "--damage", "case=1e20"))),
 }
-IN_PROCESS = {"runtime-nan-state", "runtime-inf-state"}
+IN_PROCESS = {"runtime-nan-state", "runtime-inf-state", "load-name-path", "load-name-absolute", "load-name-empty",
+              "step-complex", "step-text", "gain-unknown-loop", "gain-bad-index", "runtime-threads",
+              "campaign-cluster-tls", "campaign-lock-race", "campaign-rerun-quoted"}
 
 
 @pytest.fixture(scope="module")
@@ -253,8 +576,8 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[str, Pa
         tmp = tmp_path_factory.mktemp(key)
         try:
             return key, (CASES[key](root, tmp), root, tmp)
-        except AssertionError as exc:  # reported by the row's own test
-            return key, (f"<assertion failed: {exc}>", root, tmp)
+        except Exception as exc:  # reported by the row's own test, not by the fixture (which would fail them all)
+            return key, (f"<{type(exc).__name__}: {exc}>", root, tmp)
 
     keys = [k for k in CASES if k not in IN_PROCESS]
     with ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 1)) as pool:
