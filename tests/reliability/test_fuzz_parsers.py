@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 import os
-import string
 
 import pytest
 from hypothesis import HealthCheck, given, settings
