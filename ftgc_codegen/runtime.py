@@ -220,8 +220,8 @@ class GeneratedController(NamedController):
         elif isinstance(loop, (int, np.integer)) and not isinstance(loop, bool) and 0 <= loop < len(names):
             k = int(loop)
         else:
-            raise FtgcError(f"controller {self.model} has no loop {loop!r}; loops: "
-                            + ", ".join(f"{i} {n!r}" for i, n in enumerate(names)))
+            raise FtgcError(f"controller {self.model} has no loop {loop!r}; loops: {', '.join(names)} "
+                            f"(or their index 0..{len(names) - 1})")
         lay = self.loops[k]
         K = np.zeros(lay["m"] * lay["n_aug"])
         with self._lock:

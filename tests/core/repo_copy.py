@@ -64,3 +64,45 @@ def add_model(root: Path, name: str, source: str) -> None:
     d.mkdir(parents=True, exist_ok=True)
     (d / "__init__.py").write_text("")
     (d / "model.py").write_text(source)
+
+
+BUILDER = """
+import sys, time
+from pathlib import Path
+from ftgc_codegen.build import build
+from ftgc_codegen.registry import load_model
+load_model(sys.argv[1])  # imports and the model definition done first: all builders start generating together
+Path(sys.argv[3]).write_text("ready")
+while not Path(sys.argv[2]).exists():
+    time.sleep(0.001)
+build(sys.argv[1], force=True)
+print("ok")
+"""
+
+
+def concurrent_force_builds(root: Path, model: str, builders: int, rounds: int) -> list[str]:
+    """``builders`` processes run `build --force MODEL` at the same moment, ``rounds`` times; the failures' last
+    stderr lines (issue 13: two concurrent --force builds crashed one of them)."""
+    import time
+
+    env = dict(os.environ, PYTHONPATH=str(root))
+    env.pop("FTGC_ROOT", None)
+    sync = root / ".builders"
+    failures = []
+    for r in range(rounds):
+        sync.mkdir(exist_ok=True)
+        go = sync / f"go{r}"
+        ready = [sync / f"ready{r}-{i}" for i in range(builders)]
+        procs = [subprocess.Popen([sys.executable, "-c", BUILDER, model, str(go), str(rd)], cwd=root, env=env,
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for rd in ready]
+        t_end = time.monotonic() + 300
+        while not all(rd.exists() for rd in ready) and time.monotonic() < t_end and \
+                all(p.poll() is None for p in procs):
+            time.sleep(0.01)
+        go.write_text("go")
+        for p in procs:
+            out, err = p.communicate(timeout=300)
+            if p.returncode != 0 or out.strip() != "ok":
+                failures.append((err.strip().splitlines() or ["(no output)"])[-1])
+    shutil.rmtree(sync, ignore_errors=True)
+    return failures

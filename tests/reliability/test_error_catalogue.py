@@ -425,17 +425,12 @@ def _lock_race(root: Path, tmp: Path) -> str:
 
 
 def _force_builds(root: Path, tmp: Path) -> str:
+    from core.repo_copy import concurrent_force_builds
+
     r = _fresh_copy(tmp)
-    env = dict(os.environ, PYTHONPATH=str(r))
-    env.pop("FTGC_ROOT", None)
-    cmd = [sys.executable, "-m", "ftgc_codegen.cli", "build", "--force", "ref_scalar"]
-    crashed = 0
-    for _ in range(3):
-        ps = [subprocess.Popen(cmd, cwd=r, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-              for _ in range(2)]
-        crashed += sum(p.wait(timeout=300) != 0 for p in ps)
+    crashed = concurrent_force_builds(r, "ref_scalar", builders=4, rounds=1)
     check = _cli(r, ("build", "--check", "ref_scalar")).returncode
-    return f"two concurrent builds crashed {crashed} times in 3 rounds; build --check exit {check}"
+    return f"four builds at once: {len(crashed)} crashed; build --check exit {check}"
 
 
 def _cluster(root: Path, tmp: Path) -> str:
@@ -470,7 +465,7 @@ def _rerun_quoted(root: Path, tmp: Path) -> str:
 def _sim_twice(root: Path, tmp: Path) -> str:
     out = tmp / "out"
     files = []
-    for name in ("ref-servo-step", "b747-fpa-doublet"):
+    for name in ("ref-servo-step", "uav-glideslope"):
         p = _cli(root, ("sim", name, "--duration", "1", "--out", str(out)))
         assert p.returncode == 0, p.stderr
         files.append(json.loads((out / "run.json").read_text())["files"])

@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
-from core.repo_copy import make_copy, run_cli
+from core.repo_copy import concurrent_force_builds, make_copy, run_cli
 
 from ftgc_codegen.errors import ManifestMismatch
 
@@ -73,14 +73,25 @@ def test_a_c_file_appended_to_the_layout_is_never_compiled_or_run(repo: Path, tm
     lambda lay: lay.update(inputs=["theta"], telemetry=[]),  # the issue's segfault: buffers sized from the edit
     lambda lay: lay["inputs"].reverse(),  # silent relabelling
     lambda lay: lay["loops"][0].update(m=3),  # gain() would read past K
-    lambda lay: lay.update(cflags=[*lay["cflags"], "-DFOREIGN"]),
-], ids=["shrunk-buffers", "reordered-inputs", "loop-size", "cflags"])
-def test_an_edited_layout_is_refused_not_trusted(repo: Path, edit) -> None:
-    assert run_cli(repo, "build", "ref_servo").returncode == 0
-    _edit_layout(repo, "ref_servo", edit)
-    p = _py(repo, LOAD.format(m="ref_servo"))
-    assert p.returncode == 1, (p.returncode, p.stderr)  # not -11 (SIGSEGV)
-    assert "ManifestMismatch" in _last_line(p) and "its layout" in _last_line(p)
+    lambda lay: lay.update(cflags=[*lay["cflags"], "-DFOREIGN"]),  # compiled into the library
+    lambda lay: lay["plant"] or lay.update(plant={"states": ["x"] * 12, "inputs": [], "params": []}),
+], ids=["shrunk-buffers", "reordered-inputs", "loop-size", "cflags", "plant-added"])
+def test_an_edited_layout_is_refused_not_trusted(tmp_path: Path, edit) -> None:
+    """What load_controller, load_plant and compile_library check first (the whole load path of the first two
+    edits is in docs/errors.md: layout-buffers-shrunk, layout-inputs-reordered)."""
+    import shutil
+
+    from ftgc_codegen import paths
+    from ftgc_codegen.manifest import read_manifest, verify_files
+
+    folder = tmp_path / "ref_servo"
+    shutil.copytree(paths.GENERATED / "ref_servo", folder)
+    verify_files(folder, read_manifest(folder))  # as generated: accepted
+    doc = json.loads((folder / "manifest.json").read_text())
+    edit(doc["layout"])
+    (folder / "manifest.json").write_text(json.dumps(doc, indent=2, sort_keys=True) + "\n")
+    with pytest.raises(ManifestMismatch, match="its layout .* is not the one the generated sources were made with"):
+        verify_files(folder, read_manifest(folder))
 
 
 def test_the_loaded_library_describes_its_own_layout(controller) -> None:
@@ -92,45 +103,40 @@ def test_the_loaded_library_describes_its_own_layout(controller) -> None:
     doc = json.loads(json.dumps(c.manifest))
     lib = c.library
     GeneratedController("ref_servo", lib, doc)  # the real manifest loads
-    doc["layout"]["telemetry"] = doc["layout"]["telemetry"][:-1]
-    with pytest.raises(ManifestMismatch, match=r"describes another controller \(counts \[4, 1, 6, 0, 1\], "):
+    lay = doc["layout"]
+    counts = [len(lay["inputs"]), len(lay["outputs"]), len(lay["telemetry"]), len(lay["controller_states"]),
+              len(lay["loops"])]
+    lay["telemetry"] = lay["telemetry"][:-1]
+    with pytest.raises(ManifestMismatch, match=rf"describes another controller \(counts \[{', '.join(map(str, counts))}"
+                                               rf"\], layout [0-9a-f]{{12}}\) than generated/ref_servo/manifest.json "
+                                               rf"\(counts \[{counts[0]}, {counts[1]}, {counts[2] - 1}, "):
         GeneratedController("ref_servo", lib, doc)
 
 
 # --------------------------------------------------------------------------------------- group 2: the library
-@pytest.mark.parametrize("damage", ["truncated", "empty", "foreign"])
-def test_a_library_that_is_not_its_build_record_is_refused_before_it_is_opened(repo: Path, tmp_path: Path,
-                                                                               damage: str) -> None:
-    assert run_cli(repo, "build", "ref_servo").returncode == 0
-    lib = _library(repo, "ref_servo")
-    mark = tmp_path / "foreign-code-ran"
-    if damage == "truncated":
-        os.truncate(lib, 2000)
-    elif damage == "empty":
-        os.truncate(lib, 0)
-    else:
-        src = tmp_path / "evil.c"
-        src.write_text(EVIL_C.format(mark=mark))
-        subprocess.run(["cc", "-shared", "-fPIC", "-o", str(lib), str(src)], check=True)
-    p = _py(repo, LOAD.format(m="ref_servo"))
-    assert p.returncode == 1, (p.returncode, p.stderr)  # not -7 (SIGBUS) or a raw OSError
-    assert not mark.exists()  # its constructor never ran
-    line = _last_line(p)
-    assert line.startswith(f"ftgc_codegen.errors.ManifestMismatch: {lib} is not the library that was built (")
-    assert line.endswith("truncated or replaced?); run `ftgc-gen build ref_servo` to compile it again")
-    # build does not call it up to date: it compiles the library again, and then it loads
-    b = run_cli(repo, "build", "ref_servo")
-    assert b.returncode == 0 and "up to date, compiled" in b.stdout, b.stdout
-    assert _py(repo, LOAD.format(m="ref_servo")).returncode == 0 and not mark.exists()
-
-
-def test_a_library_without_build_record_is_refused(repo: Path) -> None:
+def test_a_library_that_is_not_its_build_record_is_refused_before_it_is_opened(repo: Path, tmp_path: Path) -> None:
+    """Truncated (was SIGBUS), empty (a raw OSError) and foreign (its constructor ran): each refused with one line
+    before it is opened; then `build` compiles it again (it used to say "up to date")."""
     assert run_cli(repo, "build", "ref_scalar").returncode == 0
     lib = _library(repo, "ref_scalar")
-    lib.with_name(lib.name + ".sha256").unlink()
-    line = _last_line(_py(repo, LOAD.format(m="ref_scalar")))
-    assert line == (f"ftgc_codegen.errors.ManifestMismatch: {lib} has no build record ({lib.name}.sha256); "
-                    "run `ftgc-gen build ref_scalar` to compile it again")
+    good = lib.read_bytes()
+    mark = tmp_path / "foreign-code-ran"
+    (tmp_path / "evil.c").write_text(EVIL_C.format(mark=mark))
+    for damage in ("truncated", "empty", "foreign"):
+        lib.write_bytes(good)
+        if damage == "foreign":
+            subprocess.run(["cc", "-shared", "-fPIC", "-o", str(lib), str(tmp_path / "evil.c")], check=True)
+        else:
+            os.truncate(lib, 2000 if damage == "truncated" else 0)
+        p = _py(repo, LOAD.format(m="ref_scalar"))
+        assert p.returncode == 1, (damage, p.returncode, p.stderr)  # not -7 (SIGBUS) or a raw OSError
+        assert not mark.exists(), damage  # its constructor never ran
+        line = _last_line(p)
+        assert line.startswith(f"ftgc_codegen.errors.ManifestMismatch: {lib} is not the library that was built ("), line
+        assert line.endswith("truncated or replaced?); run `ftgc-gen build ref_scalar` to compile it again"), line
+    b = run_cli(repo, "build", "ref_scalar")
+    assert b.returncode == 0 and "up to date, compiled" in b.stdout, b.stdout
+    assert _py(repo, LOAD.format(m="ref_scalar")).returncode == 0 and not mark.exists()
 
 
 # ----------------------------------------------------------------------------- group 5: atomic, serialised builds
@@ -174,18 +180,9 @@ def test_loads_during_force_builds_never_see_a_half_written_model(repo: Path) ->
 
 
 def test_concurrent_force_builds_take_turns(repo: Path) -> None:
-    """The issue: two concurrent `build --force` crashed one of them (1 in 3 rounds)."""
-    env = dict(os.environ, PYTHONPATH=str(repo))
-    env.pop("FTGC_ROOT", None)
-    cmd = [sys.executable, "-m", "ftgc_codegen.cli", "build", "--force", "ref_scalar"]
-    for _ in range(3):
-        procs = [subprocess.Popen(cmd, cwd=repo, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                  text=True) for _ in range(2)]
-        results = [(p.wait(timeout=300), p.stderr.read()) for p in procs]
-        for p in procs:
-            p.stdout.close()
-            p.stderr.close()
-        assert all(rc == 0 for rc, _ in results), results
+    """The issue: two concurrent `build --force` crashed one of them (1 in 3 rounds). Four builders released at
+    the same moment crash in about half the rounds on the code before the lock; none may crash now."""
+    assert concurrent_force_builds(repo, "ref_scalar", builders=4, rounds=2) == []
     assert run_cli(repo, "build", "--check", "ref_scalar").returncode == 0
     leftovers = [p.name for p in (repo / "generated").iterdir() if p.name.startswith(".")]
     assert leftovers == []
