@@ -25,9 +25,9 @@ FUZZ = settings(max_examples=N, deadline=None, derandomize=bool(os.environ.get("
 
 @pytest.fixture(scope="module")
 def b747():
-    from ftgc_codegen.aircraft.registry import get_aircraft
+    from models.b747.aircraft import make_aircraft
 
-    return get_aircraft("b747")
+    return make_aircraft()
 
 
 # -------------------------------------------------------------------------------------------- damage strings

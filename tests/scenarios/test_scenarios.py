@@ -58,8 +58,11 @@ def test_scenario_writes_timeseries_plots_and_metrics(name, tmp_path):
     assert np.allclose(np.diff(t), t[1] - t[0], rtol=1e-6)
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics == doc["metrics"] == json.loads(json.dumps(json_safe(res.metrics)))
-    assert json.loads((tmp_path / "run.json").read_text()) == {"scenario": name, "params": {"duration_s": duration}}
     pngs = [f["file"] for f in res.figures] + (["trajectory.png"] if res.trajectory else [])
+    # run.json lists every file the run wrote (a later run into the folder replaces exactly these)
+    assert json.loads((tmp_path / "run.json").read_text()) == {
+        "scenario": name, "params": {"duration_s": duration}, "files": ["timeseries.csv", "metrics.json", "run.json",
+                                                                        *pngs]}
     assert pngs and sorted(p.name for p in tmp_path.glob("*.png")) == sorted(pngs)
     for f in pngs:
         assert (tmp_path / f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
