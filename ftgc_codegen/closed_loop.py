@@ -159,6 +159,7 @@ class Flight:
     telemetry_names: list[str]
     status: np.ndarray
     wind: np.ndarray | None = None  # (N, 3) wind over the ground the plant flew each step in (NED), if it says
+    stepping: str = "python"  # how it was flown: "python" or "c" (closed_loop_c)
 
     def state(self, name: str) -> np.ndarray:
         return self.x[:, self.state_names.index(name)]
@@ -187,7 +188,7 @@ def fly(controller: Any, plant: Plant, duration_s: float, *, x0: np.ndarray, u0:
         actuators: Any = None, perturb: Callable[[float, np.ndarray], np.ndarray] | None = None,
         stop: Callable[[float, np.ndarray], bool] | None = None, dt: float | None = None,
         configure: Callable[[float, np.ndarray], Mapping[str, float]] | None = None, disturbances: Any = None,
-        reset: bool = True) -> Flight:
+        reset: bool = True, stepping: str = "auto") -> Flight:
     """Fly ``controller`` (a loaded generated controller) against ``plant`` for ``duration_s`` seconds.
 
     inputs: constant controller inputs by name (operating point, commands, mode flags, damage estimates);
@@ -198,7 +199,12 @@ def fly(controller: Any, plant: Plant, duration_s: float, *, x0: np.ndarray, u0:
     speedbrake: scenario events); they hold their last value between calls.
     disturbances: an ftgc_codegen.environment.Disturbances (sensors, actuators, state jumps; and the environment of
     an AircraftPlant that has none), used where sensors/actuators/perturb are not given.
+    stepping: "auto" steps the loop in C (ftgc_codegen.closed_loop_c, the same results bit for bit) when the plant is
+    the generated AircraftPlant and no sensor, actuator or wind model needs Python each step, else in Python;
+    "python" or "c" force one (an error if C cannot).
     """
+    if stepping not in ("auto", "python", "c"):
+        raise FtgcError(f"stepping must be 'auto', 'python' or 'c', got {stepping!r}")
     if disturbances is not None and getattr(disturbances, "active", True):
         sensors = sensors or disturbances.measure
         actuators = actuators or disturbances.actuators
@@ -255,6 +261,22 @@ def fly(controller: Any, plant: Plant, duration_s: float, *, x0: np.ndarray, u0:
     TEL = np.zeros((n + 1, len(tel_names)))
     ST = np.zeros(n + 1)
     WIND = np.zeros((n + 1, 3)) if hasattr(plant, "wind_ned") else None
+    if stepping != "python":
+        from . import closed_loop_c
+
+        why = closed_loop_c.unsupported(controller, plant, sensors, actuators)
+        if why is None:
+            k_end = closed_loop_c.run(controller, plant, n=n, dt=dt, x=x, applied=applied, u_cmd=u_cmd,
+                                      meas_c=meas_c, meas_s=meas_s, app_c=app_c, app_u=app_u, t_in=t_in,
+                                      wind_in=wind_in, cmd_u=cmd_u, cmd_o=cmd_o, idx=idx, u_idx=u_idx,
+                                      perturb=perturb, schedule=schedule, configure=configure, stop=stop,
+                                      logs=dict(t=T, x=X, u_cmd=UC, u=UA, out=OUT, tel=TEL, status=ST, wind=WIND))
+            e = k_end + 1
+            return Flight(T[:e], X[:e], UC[:e], UA[:e], OUT[:e], TEL[:e], list(plant.state_names),
+                          list(plant.input_names), list(controller.output_names), tel_names, ST[:e],
+                          None if WIND is None else WIND[:e], stepping="c")
+        if stepping == "c":
+            raise FtgcError(f"this flight cannot be stepped in C: {why}")
     cmd: dict[str, float] = {}
     k_end = n
     for k in range(n + 1):

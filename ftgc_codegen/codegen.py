@@ -25,7 +25,9 @@ from .model import Controller, Model
 
 # -O3: the kernels are small fixed-size loops it unrolls and vectorises (~35 % faster Riccati step than -O2);
 # results are bitwise the same at every level (ISO C mode: no FP contraction, no reassociation).
-CFLAGS = ["-std=c99", "-O3", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+# -fno-semantic-interposition: CasADi's helpers (casadi_sq, ...) are external functions; without it every call in the
+# shared library goes through the PLT and none is inlined (~25 % of the closed loop's time; results bitwise the same).
+CFLAGS = ["-std=c99", "-O3", "-fno-semantic-interposition", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 
 
 @dataclass
@@ -284,6 +286,10 @@ def generate(model: Model, folder: Path) -> list[Path]:
                env_names=plant_info["environment"], casadi=_work(plant_funcs), f_fn=plant_info["f"],
                rk4_fn=plant_info["rk4"])
         layout["plant"] = plant_info
+        if has_ctrl:  # the closed loop stepped in C (ftgc_codegen.closed_loop_c)
+            render("loop.h.j2", f"{model.name}_loop.h", runtime=plant_info["runtime"])
+            render("loop.c.j2", f"{model.name}_loop.c", runtime=plant_info["runtime"])
+            layout["loop"] = True
     layout["interface"] = model.interface.to_dict()
     sources = sorted(p.name for p in written if p.suffix == ".c")
     layout["c_sources"] = sources
