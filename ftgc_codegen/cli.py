@@ -16,7 +16,11 @@ from .errors import FtgcError
 COMMANDS = ("list", "check", "build", "trim", "sim", "report", "bench", "campaign", "export")
 
 
-def _parser() -> argparse.ArgumentParser:
+def _parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The parser; only the command named in argv gets its options (configure() may import what they need),
+    so `ftgc-gen --help` and a command's run import no more than that command."""
+    argv = sys.argv[1:] if argv is None else argv
+    chosen = next((a for a in argv if not a.startswith("-")), None)
     parser = argparse.ArgumentParser(
         prog="ftgc-gen",
         description="Check, generate and fly SDRE guidance and control laws for damaged aircraft.",
@@ -31,13 +35,14 @@ def _parser() -> argparse.ArgumentParser:
                 continue  # command not built yet
             raise
         p = sub.add_parser(name, help=mod.HELP, description=mod.HELP)
-        mod.configure(p)
+        if name == chosen:
+            mod.configure(p)
         p.set_defaults(_run=mod.run)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = _parser()
+    parser = _parser(argv)
     args = parser.parse_args(argv)
     try:
         return int(args._run(args) or 0)

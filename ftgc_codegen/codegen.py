@@ -197,6 +197,13 @@ def _work(funcs: list[ca.Function]) -> dict[str, int]:
     return work
 
 
+def listing(model: Model) -> dict:
+    """The model as `ftgc-gen list` describes it (the interface is the manifest's own ``interface``)."""
+    return {"description": model.description, "loops": [lp.describe() for lp in model.loops],
+            "controller_inputs": model.controller.input_names if model.controller else [],
+            "controller_outputs": list(model.controller.output_names) if model.controller else []}
+
+
 def generate(model: Model, folder: Path) -> list[Path]:
     """Write generated/<model>/ into ``folder``; returns the files written (sorted)."""
     check_casadi()
@@ -291,6 +298,7 @@ def generate(model: Model, folder: Path) -> list[Path]:
             render("loop.c.j2", f"{model.name}_loop.c", runtime=plant_info["runtime"])
             layout["loop"] = True
     layout["interface"] = model.interface.to_dict()
+    layout["listing"] = listing(model)  # what `ftgc-gen list` prints, read from here without loading the model
     sources = sorted(p.name for p in written if p.suffix == ".c")
     layout["c_sources"] = sources
     layout["include_dirs"] = [paths.C_SOURCES.relative_to(paths.ROOT).as_posix()] if shared else []

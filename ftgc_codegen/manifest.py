@@ -14,8 +14,6 @@ import hashlib
 import json
 from pathlib import Path
 
-import casadi as ca
-
 from . import paths
 from .errors import FtgcError, ManifestMismatch
 
@@ -37,6 +35,8 @@ def file_sha256(path: Path) -> str:
 
 def check_casadi() -> None:
     """Generation refuses another CasADi than the pinned one: its output would differ from the committed code."""
+    import casadi as ca  # here, not at import: `ftgc-gen list` checks staleness without loading CasADi
+
     if ca.__version__ != CASADI_VERSION:
         raise FtgcError(f"generated code is made with CasADi {CASADI_VERSION} (pinned in pyproject.toml), this "
                         f"environment has {ca.__version__}; run `pip install casadi=={CASADI_VERSION}`")

@@ -6,9 +6,6 @@ import argparse
 import json
 import time
 
-from ..build import build, check_generated
-from ..registry import model_names
-
 HELP = "generate C for models into generated/ and compile it (--check: fail if generated/ is stale)"
 
 
@@ -21,6 +18,9 @@ def configure(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..build import build, check_generated
+    from ..registry import model_names
+
     names = args.models or model_names()
     known = set(model_names())
     from ..errors import FtgcError

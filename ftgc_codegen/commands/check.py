@@ -11,18 +11,19 @@ import argparse
 import json
 from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from .. import paths
-from ..decisions import BLEND_FILE, blend_weights, read_blend, read_record, write_blend
-from ..errors import CheckFailed
-from ..loop import Blend, Loop
-from ..model import Model
-from ..registry import load_model, model_names
+# CasADi, SciPy and SymPy come with these: imported when checking, not when the CLI lists its commands
+if TYPE_CHECKING:
+    from ..loop import Loop
+    from ..model import Model
 
 HELP = "check every loop's SDC factorisations over its envelope (exit 1 naming loop, point and condition)"
 
 
 def configure(p: argparse.ArgumentParser) -> None:
+    from ..decisions import BLEND_FILE
+
     p.add_argument("model", nargs="?", help="model name (default: all models)")
     p.add_argument("loop", nargs="?", help="only this loop")
     p.add_argument("--out", type=Path, default=Path("out/check"), help="folder for the margin pictures")
@@ -35,13 +36,17 @@ def configure(p: argparse.ArgumentParser) -> None:
 
 
 def _searched(lp: Loop) -> list[str]:
+    from ..loop import Blend
+
     return [n for n, f in lp.factorisations.items() if isinstance(f, Blend) and not isinstance(f.alpha, Mapping)]
 
 
 def _optimise(m: Model, loops: list[Loop], seed: int) -> tuple[str | None, set[tuple[str, str]]]:
     """Search and record the blend weights of ``loops`` (other loops' valid records are kept); the file written
     (None when the model has no searched blend) and the (loop, blend) pairs it set."""
+    from .. import paths
     from ..blend import optimize_blend, search_points, worst_margin
+    from ..decisions import read_record, write_blend
 
     valid = {lp.name: set(_searched(lp)) for lp in m.loops}
     old_w, old_s = read_record(m.name)
@@ -67,6 +72,7 @@ def _optimise(m: Model, loops: list[Loop], seed: int) -> tuple[str | None, set[t
 def _verify(m: Model, lp: Loop, alphas: dict, seed: int, skip: set[tuple[str, str]]) -> dict[str, str]:
     """Blend name -> failure, for recorded weights a fresh search does better than (the loop has changed)."""
     from ..blend import VERIFY_RTOL, search_points, verify_blend
+    from ..decisions import BLEND_FILE
 
     out = {}
     for name in _searched(lp):
@@ -81,6 +87,8 @@ def _verify(m: Model, lp: Loop, alphas: dict, seed: int, skip: set[tuple[str, st
 
 
 def _stale_records(m: Model) -> list[str]:
+    from ..decisions import BLEND_FILE, read_blend
+
     valid = {lp.name: set(_searched(lp)) for lp in m.loops}
     return [f"models/{m.name}/{BLEND_FILE} records weights for loop '{lp}' blend '{b}', which is not an "
             f"alpha='optimize' blend of the model; run `ftgc-gen check {m.name} --optimise-blend`"
@@ -88,8 +96,11 @@ def _stale_records(m: Model) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..check_report import margin_png, table  # SciPy and SymPy: imported when checking, not for every command
+    from ..check_report import margin_png, table
     from ..checks import check_loop
+    from ..decisions import blend_weights
+    from ..errors import CheckFailed
+    from ..registry import load_model, model_names
 
     models = [args.model] if args.model else model_names()
     reports, pictures, recorded, extra = [], [], [], []

@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..registry import load_model, model_names
-
 HELP = "list models, their loops (states, inputs, weights), declared interface and scenarios"
 
 
@@ -15,26 +13,38 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON document")
 
 
-def run(args: argparse.Namespace) -> int:
-    names = [args.model] if args.model else model_names()
-    doc = {"models": []}
-    for name in names:
-        m = load_model(name)
-        doc["models"].append({
-            "name": m.name,
-            "description": m.description,
-            "loops": [lp.describe() for lp in m.loops],
-            "controller_inputs": m.controller.input_names if m.controller else [],
-            "controller_outputs": list(m.controller.output_names) if m.controller else [],
-            # every signal's unit, convention, meaning and default/required (models/<name>/signals.py)
-            "interface": m.interface.to_dict(),
-        })
-    try:
-        from ..scenarios import scenario_names
+def model_entry(name: str) -> dict:
+    """One model as list prints it: from generated/<name>/manifest.json when that is up to date with models/ and
+    templates/ (no CasADi, no model code run), else from the model itself."""
+    from .. import paths
+    from ..errors import FtgcError
+    from ..manifest import input_hash, read_manifest
 
-        doc["scenarios"] = scenario_names()
-    except ImportError:
-        doc["scenarios"] = []
+    try:
+        doc = read_manifest(paths.GENERATED / name)
+        lay = doc["layout"]
+        if "listing" in lay and doc.get("source_hash") == input_hash(name):
+            return {"name": name, **lay["listing"], "interface": lay["interface"]}
+    except (FtgcError, KeyError, OSError, ValueError):
+        pass
+    from ..codegen import listing
+    from ..registry import load_model
+
+    m = load_model(name)
+    # through JSON with sorted keys, as the manifest holds it: both routes print the same document
+    return json.loads(json.dumps({"name": m.name, **listing(m), "interface": m.interface.to_dict()}, sort_keys=True))
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import paths
+    from ..errors import FtgcError
+    from ..scenario_index import NAMES
+
+    known = sorted(p.parent.name for p in paths.MODELS.glob("*/model.py"))
+    if args.model and args.model not in known:
+        raise FtgcError(f"unknown model '{args.model}'; known models: {', '.join(known) or '(none)'}")
+    doc = {"models": [model_entry(n) for n in ([args.model] if args.model else known)],
+           "scenarios": sorted(NAMES)}
     if args.json:
         print(json.dumps(doc, indent=2))
         return 0

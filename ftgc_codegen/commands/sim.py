@@ -36,12 +36,22 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plant", choices=("own", "jsbsim"), default="own",
                    help="the plant flown: own (the generated model, default) or jsbsim (JSBSim's B747; B747 "
                         "scenarios only; docs/plants.md)")
+    p.add_argument("--no-plots", action="store_true", help="write the CSV and the metrics only (no PNGs)")
     from ..environment import add_arguments
 
     add_arguments(p)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.no_plots or args.list or not args.name:
+        return _run(args, False)
+    from ..plots import PlotProcess
+
+    with PlotProcess() as plots:  # imports matplotlib beside this process's imports and flight
+        return _run(args, plots)
+
+
+def _run(args: argparse.Namespace, plots) -> int:
     if args.gtm_data is not None:
         import os
 
@@ -89,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
     if "disturbances" in params:
         params["disturbances"] = dist.cli_args()  # run.json: the flags that rerun it
     out = args.out or Path("out") / s.name
-    files = write_outputs(s, res, out, params)
+    files = write_outputs(s, res, out, params, plots=plots)
     if args.json:
         from ..scenarios.base import json_safe
 

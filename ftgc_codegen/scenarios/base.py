@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import csv
 import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -67,54 +67,31 @@ def json_safe(v):
     return v
 
 
-def write_outputs(s: Scenario, res: SimResult, out: Path, params: dict) -> list[Path]:
-    import matplotlib
+def write_csv(path: Path, series: dict[str, np.ndarray]) -> None:
+    """All series as columns, one call: each value as '%.10g' (csv module dialect: comma, CRLF line ends)."""
+    names = list(series)
+    cols = np.column_stack([np.asarray(series[c]) for c in names]) if names else np.zeros((0, 0))
+    with open(path, "w", newline="") as fh:
+        fh.write(",".join(names) + "\r\n")
+        np.savetxt(fh, cols, fmt="%.10g", delimiter=",", newline="\r\n")
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+
+def write_outputs(s: Scenario, res: SimResult, out: Path, params: dict, plots: Any = True) -> list[Path]:
+    """timeseries.csv, metrics.json, run.json and the plots (plots: True draws them here, False skips them, a
+    running ftgc_codegen.plots.PlotProcess draws them there while this writes the rest)."""
+    from ..plots import plot_job, render
 
     out.mkdir(parents=True, exist_ok=True)
-    names = list(res.series)
-    n = len(res.series[names[0]])
-    with open(out / "timeseries.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(names)
-        for k in range(n):
-            w.writerow([f"{res.series[c][k]:.10g}" for c in names])
+    job = plot_job(s.name, res, out)
+    if plots is not True and plots is not False:
+        plots.submit(job)
+    write_csv(out / "timeseries.csv", res.series)
     (out / "metrics.json").write_text(json.dumps(json_safe(res.metrics), indent=2, sort_keys=True, allow_nan=False)
                                       + "\n")
     (out / "run.json").write_text(json.dumps({"scenario": s.name, "params": params}, indent=2) + "\n")
     written = [out / "timeseries.csv", out / "metrics.json", out / "run.json"]
-    t = res.series["t_s"]
-    for fig_spec in res.figures:
-        fig, ax = plt.subplots(figsize=(7, 3.6))
-        for y in fig_spec["y"]:
-            ax.plot(t, res.series[y], label=y, linestyle="--" if "cmd" in y or "ref" in y else "-")
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel(fig_spec["ylabel"])
-        ax.set_title(fig_spec["title"])
-        ax.grid(True, alpha=0.3)
-        ax.legend()
-        fig.tight_layout()
-        p = out / fig_spec["file"]
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        written.append(p)
-    if res.trajectory is not None:
-        xs, ys, hs = (res.series[k] for k in res.trajectory)
-        fig = plt.figure(figsize=(7, 5))
-        ax = fig.add_subplot(projection="3d")
-        ax.plot(xs, ys, hs, label="aircraft")
-        # a lateral axis of at least +-2 % of the track, so roundoff-level offsets do not look like a zigzag
-        span = max(50.0, 0.02 * float(np.ptp(xs)), 1.2 * float(np.abs(ys).max()))
-        ax.set_ylim(-span, span)
-        ax.set_xlabel("xe (m)")
-        ax.set_ylabel("ye (m)")
-        ax.set_zlabel("h (m)")
-        ax.set_title(f"{s.name}: trajectory")
-        ax.legend()
-        p = out / "trajectory.png"
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        written.append(p)
+    if plots is True:
+        written += render(job)
+    elif plots is not False:
+        written += plots.wait()
     return written
