@@ -126,7 +126,10 @@ def _same_writes(a: dict[int, Any], b: dict[int, Any]) -> bool:
     """The same input writes: equal values (which convert to the same double) and the same sign of every zero."""
     if a != b:
         return False
-    return all(math.copysign(1.0, v) == math.copysign(1.0, b[i]) for i, v in a.items() if v == 0)
+    for i, v in b.items():
+        if v == 0 and math.copysign(1.0, v) != math.copysign(1.0, a[i]):
+            return False
+    return True
 
 
 EMPTY: dict[int, Any] = {}

@@ -20,10 +20,13 @@ from .criteria import Criteria
 from .spec import Campaign, Run
 from .store import FolderLock, ResultStore
 from .summary import Summary
-from .worker import execute
+from .worker import execute_batch
 
 FLUSH_ROWS = 8  # rows per part file ...
 FLUSH_S = 5.0  # ... or this long since the last one, whichever comes first
+BATCH_TARGET_S = 2.0  # runs per task: about this long, so Dask's per-task cost is small against it ...
+BATCH_MAX = 16  # ... but at most this many (a crash costs a batch's re-run one by one)
+IN_FLIGHT = 2  # tasks per worker at a time: one running, the next already there (no idle gap between tasks)
 
 
 def outcome(criteria: Criteria, error: str, metrics: dict[str, Any]) -> tuple[str, str]:
@@ -63,7 +66,7 @@ def make_row(c: Campaign, run: Run, res: dict[str, Any], text_params: set[str]) 
     for k, v in metrics.items():
         row[f"m.{k}"] = float(v) if isinstance(v, int) and not isinstance(v, bool) else v
     row.update(outcome=oc, success=oc == "success", error=err, run_error=run_error,
-               wall_s=float(res.get("wall_s", 0.0)), worker=res.get("worker", ""),
+               wall_s=float(res.get("wall_s", 0.0)), cpu_s=float(res.get("cpu_s", 0.0)), worker=res.get("worker", ""),
                finished_utc=_dt.datetime.now(_dt.timezone.utc).isoformat())
     return row
 
@@ -159,41 +162,83 @@ def _n_workers(client: Any) -> int:
         return len(client.scheduler_info().get("workers", {}))
 
 
+def batch_size(walls: list[float], left: int, workers: int) -> int:
+    """Runs for the next task: BATCH_TARGET_S of the median run wall seen so far (one while none is known), and
+    never more than a fair share of what is left (the last tasks stay short, so the workers finish together)."""
+    if not walls:
+        return 1
+    walls = sorted(walls)
+    est = max(walls[len(walls) // 2], 1e-3)
+    return max(1, min(BATCH_MAX, int(BATCH_TARGET_S / est), left // (2 * max(1, workers))))
+
+
 def _execute(c: Campaign, todo: list[Run], client: Any, store: ResultStore, progress: bool) -> None:
+    from collections import deque
+
     from dask.distributed import as_completed
     from tqdm import tqdm
 
     text = _text_params(c)
-    calls: dict[str, list[Run]] = {}  # one task per call: controllers flown by one call share it
+    calls: dict[str, list[Run]] = {}  # one call per key: controllers flown by one call share it
     for r in todo:
         calls.setdefault(r.call_key or r.key, []).append(r)
-    first = [rs[0] for rs in calls.values()]
-    # task keys carry the call key, so the scheduler's dashboard and logs name the run
-    futures = client.map(execute, [r.to_dict() for r in first], key=[f"ftgc-run-{k}" for k in calls], pure=False)
-    fut_runs = {f.key: calls[f.key.removeprefix("ftgc-run-")] for f in futures}
+    queue = deque(calls)
+    singles: deque[str] = deque()  # the calls of a batch whose worker died: again, one task each
+    workers = max(1, _n_workers(client))
+    walls: list[float] = []
+    in_flight: dict[str, list[str]] = {}
+    futures: dict[str, Any] = {}
+    pending = as_completed()
+
+    def submit() -> None:
+        while (queue or singles) and len(in_flight) < IN_FLIGHT * workers:
+            if singles:
+                keys = [singles.popleft()]
+            else:
+                n = batch_size(walls, len(queue), workers)
+                keys = [queue.popleft() for _ in range(min(n, len(queue)))]
+            # task keys carry the call key, so the scheduler's dashboard and logs name the run
+            name = f"ftgc-run-{keys[0]}" if len(keys) == 1 else f"ftgc-batch-{keys[0]}-{len(keys)}"
+            fut = client.submit(execute_batch, [calls[k][0].to_dict() for k in keys], key=name, pure=False)
+            in_flight[fut.key], futures[fut.key] = keys, fut
+            pending.add(fut)
+
     buf: list[dict[str, Any]] = []
     last = time.monotonic()
     errors = 0
     bar = tqdm(total=len(todo), desc=c.name, unit="run", file=sys.stderr, disable=not progress, dynamic_ncols=True)
     try:
-        for fut in as_completed(futures):
-            runs = fut_runs[fut.key]
+        submit()
+        for fut in pending:
+            keys = in_flight.pop(fut.key)
+            futures.pop(fut.key)
             if fut.status == "finished":
-                res = fut.result()
+                results = fut.result()
+            elif len(keys) > 1:  # the worker died in one of them: find which, one task each
+                singles.extend(keys)
+                fut.release()
+                submit()
+                continue
             else:  # the task itself failed: the worker died (crash in C, out of memory) or could not unpickle
                 exc = fut.exception()
-                res = {"error": f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"[:500],
-                       "metrics": {}, "wall_s": 0.0}
-            buf.extend(make_row(c, run, res, text) for run in runs)
+                results = [{"error": f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"[:500],
+                            "metrics": {}, "wall_s": 0.0}]
             fut.release()
-            bar.update(len(runs))
-            errors += sum(b["outcome"] == "error" for b in buf[-len(runs):])
+            submit()
+            for key, res in zip(keys, results):
+                runs = calls[key]
+                if not res.get("error"):
+                    walls.append(float(res.get("wall_s", 0.0)))
+                rows = [make_row(c, run, res, text) for run in runs]
+                buf.extend(rows)
+                bar.update(len(runs))
+                errors += sum(b["outcome"] == "error" for b in rows)
             bar.set_postfix_str(f"{errors} errors", refresh=False)
             if len(buf) >= FLUSH_ROWS or time.monotonic() - last > FLUSH_S:
                 store.append(buf)
                 buf, last = [], time.monotonic()
     except BaseException:
-        for f in futures:
+        for f in futures.values():
             f.cancel()
         raise
     finally:

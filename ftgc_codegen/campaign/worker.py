@@ -1,7 +1,9 @@
-"""What a Dask worker runs for one campaign run: the scenario call, timed, with every failure caught as a row.
+"""What a Dask worker runs for campaign runs: the scenario call, timed, with every failure caught as a row.
 
 Workers only load the generated libraries (the client built them before submitting), so parallel workers never
-compile into the same build folder at once.
+compile into the same build folder at once. A worker is a long-lived process: the scenario modules, the loaded
+libraries and per-process caches (the trim) stay from one run to the next; ``execute_batch`` runs several in one
+task, so that Dask's per-task cost stays small against short runs.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ def scalar_metrics(metrics: dict[str, Any]) -> dict[str, Any]:
 
 def execute(run: dict[str, Any]) -> dict[str, Any]:
     """Run one campaign run and return its row; exceptions and non-finite results become an error row."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     row: dict[str, Any] = {"key": run["key"], "index": run["index"], "error": "", "metrics": {},
                            "worker": f"{socket.gethostname()}:{os.getpid()}"}
     try:
@@ -50,4 +52,10 @@ def execute(run: dict[str, Any]) -> dict[str, Any]:
         msg = str(exc).splitlines()[0] if str(exc) else ""
         row["error"] = f"{type(exc).__name__}: {msg}"[:500]
     row["wall_s"] = time.perf_counter() - t0
+    row["cpu_s"] = time.process_time() - c0  # against wall_s: time the worker waited for a core
     return row
+
+
+def execute_batch(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Several runs in one task, in order; each its own row (a failure stays that run's)."""
+    return [execute(r) for r in runs]
