@@ -33,9 +33,10 @@ def imported_by(*argv: str) -> set[str]:
                                   ("trim", "--help")])
 def test_help_and_list_import_nothing_heavy(argv):
     from ftgc_codegen.build import build
+    from ftgc_codegen.registry import model_names
 
     if argv[0] == "list":
-        for m in ("b747", "ref_servo"):
+        for m in model_names() if len(argv) == 1 else argv[1:2]:
             build(m)  # list reads an up-to-date manifest; a stale one falls back to the model (and CasADi)
     mods = imported_by(*argv)
     heavy = sorted(m for m in mods if any(m == h or m.startswith(h + ".") for h in HEAVY))
