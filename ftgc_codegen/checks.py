@@ -107,14 +107,17 @@ def pbh_margins(Aa: np.ndarray, Ba: np.ndarray, Qa: np.ndarray, n_ctrl: int) -> 
     C = (V * np.sqrt(np.clip(w, 0.0, None))[:, None, :]) @ np.swapaxes(V, 1, 2)
     d_scale = np.maximum(1.0, np.linalg.norm(np.concatenate([Ac, C[:, :n_ctrl, :n_ctrl]], axis=1), ord=2,
                                              axis=(1, 2)))
-    M = Aa[:, None, :, :] - ev[:, :, None, None] * eye  # (N, na, na, na)
-    Bb = np.broadcast_to(Ba[:, None], (N, na) + Ba.shape[1:]).astype(complex)
-    Cb = np.broadcast_to(C[:, None], (N, na, na, na)).astype(complex)
-    s_stab = _sigma_min_batched(np.concatenate([M, Bb], axis=3))
-    s_det = _sigma_min_batched(np.concatenate([M, Cb], axis=2))
+    # only the eigenvalues that can fail (Re >= -eps) are tested: one batched SVD over those (point, lambda) pairs
     test = ev.real >= -eps[:, None]
-    stab = np.where(test, s_stab, np.inf).min(axis=1) / scale
-    det = np.where(test, s_det, np.inf).min(axis=1) / d_scale
+    pi, ei = np.nonzero(test)
+    stab = np.full(N, np.inf)
+    det = np.full(N, np.inf)
+    if pi.size:
+        M = Aa[pi] - ev[pi, ei][:, None, None] * eye  # (K, na, na)
+        np.minimum.at(stab, pi, _sigma_min_batched(np.concatenate([M, Ba[pi].astype(complex)], axis=2)))
+        np.minimum.at(det, pi, _sigma_min_batched(np.concatenate([M, C[pi].astype(complex)], axis=1)))
+    stab /= scale
+    det /= d_scale
     evc = np.linalg.eigvals(Ac)
     Mc = Ac[:, None, :, :] - evc[:, :, None, None] * np.eye(n_ctrl)
     Bcb = np.broadcast_to(Bc[:, None], (N, n_ctrl) + Bc.shape[1:]).astype(complex)

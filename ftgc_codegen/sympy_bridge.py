@@ -69,9 +69,14 @@ def to_sympy(expr: ca.SX, symbols: list[ca.SX], max_instructions: int = 3000) ->
     n_instr = fn.n_instructions()
     if n_instr > max_instructions:
         raise NotSymbolic(f"expression has {n_instr} operations (limit {max_instructions})")
+    unary, binary = _OPS["unary"], _OPS["binary"]
+    # an operation SymPy cannot take is found before any expression is built (building one can take minutes)
+    known = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST, *unary, *binary}
+    for k in range(n_instr):
+        if fn.instruction_id(k) not in known:
+            raise NotSymbolic(f"operation {fn.instruction_id(k)} has no SymPy counterpart")
     work: dict[int, sp.Expr] = {}
     out: list[sp.Expr] = [sp.Integer(0)] * expr.numel()
-    unary, binary = _OPS["unary"], _OPS["binary"]
     for k in range(n_instr):
         op = fn.instruction_id(k)
         i_in = fn.instruction_input(k)
