@@ -29,7 +29,7 @@ extern "C" {
 #define B747_N_TEL 32
 #define B747_N_STAGES 4
 #define B747_N_TEL_LOOP 8
-#define B747_SOURCE_HASH "02067208fce7740796fbba35c5288a17f52db8876fe693a256a07a4ddae2820f"
+#define B747_SOURCE_HASH "04adeaf19c4ef7def251cdf6faed60a274b9c65ca6495f619e77f1b8a760b111"
 
 /* loop "speed": augmented state [int_Vt, Vt, throttle], inputs [throttle] */
 typedef struct {

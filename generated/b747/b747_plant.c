@@ -70,5 +70,5 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "02067208fce7740796fbba35c5288a17f52db8876fe693a256a07a4ddae2820f";
+    return "04adeaf19c4ef7def251cdf6faed60a274b9c65ca6495f619e77f1b8a760b111";
 }

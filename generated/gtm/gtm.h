@@ -27,7 +27,7 @@ extern "C" {
 #define GTM_N_TEL 16
 #define GTM_N_STAGES 2
 #define GTM_N_TEL_LOOP 8
-#define GTM_SOURCE_HASH "995c71f09d485a94564bb800171af584d5b3e8ec6bbd078fe8ad29dcfea927e0"
+#define GTM_SOURCE_HASH "16059b339ec59cb1c6f0080bf796b87491a2320804d95548ef7b3fbf768ed239"
 
 /* loop "sp": augmented state [int_dalpha, dalpha, q, z], inputs [de] */
 typedef struct {

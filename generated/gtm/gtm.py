@@ -9,7 +9,7 @@ Outputs : elevator, de_bl, de_ad, de_ref, alpha_ref, q_ref, lyap_residual, train
 """
 
 MODEL = "gtm"
-SOURCE_HASH = "995c71f09d485a94564bb800171af584d5b3e8ec6bbd078fe8ad29dcfea927e0"
+SOURCE_HASH = "16059b339ec59cb1c6f0080bf796b87491a2320804d95548ef7b3fbf768ed239"
 DT = 0.01
 INPUTS = ['Vt', 'alpha', 'beta', 'phi', 'theta', 'p', 'q', 'r', 'h', 'alpha_cmd', 'alpha0', 'de0', 'thr0', 'CX_0', 'CY_0', 'CZ_0', 'Cl_0', 'Cm_0', 'Cn_0', 'CX_a', 'CY_a', 'CZ_a', 'Cl_a', 'Cm_a', 'Cn_a', 'CX_q', 'CY_q', 'CZ_q', 'Cl_q', 'Cm_q', 'Cn_q', 'CX_de', 'CY_de', 'CZ_de', 'Cl_de', 'Cm_de', 'Cn_de', 'gamma_I', 'gamma_alpha', 'gamma_q', 'gamma_z', 'sigma']
 OUTPUTS = ['elevator', 'de_bl', 'de_ad', 'de_ref', 'alpha_ref', 'q_ref', 'lyap_residual', 'training_signal']

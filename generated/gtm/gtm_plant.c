@@ -74,5 +74,5 @@ long gtm_plant_ws_size(void)
 
 const char *gtm_plant_source_hash(void)
 {
-    return "995c71f09d485a94564bb800171af584d5b3e8ec6bbd078fe8ad29dcfea927e0";
+    return "16059b339ec59cb1c6f0080bf796b87491a2320804d95548ef7b3fbf768ed239";
 }

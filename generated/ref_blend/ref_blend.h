@@ -26,7 +26,7 @@ extern "C" {
 #define REF_BLEND_N_TEL 8
 #define REF_BLEND_N_STAGES 1
 #define REF_BLEND_N_TEL_LOOP 8
-#define REF_BLEND_SOURCE_HASH "47b726da15fb5f630023e102d10fb581c5d7cddae4cae221158aabb0a476b75d"
+#define REF_BLEND_SOURCE_HASH "261643e2ab44be06c14b34ade1dfb8188ebb5e90cef35bc4746cdab2c311bbd0"
 
 /* loop "coupled": augmented state [x1, x2, x3], inputs [u1, u2] */
 typedef struct {

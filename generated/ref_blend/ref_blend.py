@@ -9,7 +9,7 @@ Outputs : u1, u2
 """
 
 MODEL = "ref_blend"
-SOURCE_HASH = "47b726da15fb5f630023e102d10fb581c5d7cddae4cae221158aabb0a476b75d"
+SOURCE_HASH = "261643e2ab44be06c14b34ade1dfb8188ebb5e90cef35bc4746cdab2c311bbd0"
 DT = 0.01
 INPUTS = ['x1', 'x2', 'x3']
 OUTPUTS = ['u1', 'u2']

@@ -26,7 +26,7 @@ extern "C" {
 #define REF_SCALAR_N_TEL 8
 #define REF_SCALAR_N_STAGES 1
 #define REF_SCALAR_N_TEL_LOOP 8
-#define REF_SCALAR_SOURCE_HASH "1cf259d39331214c5d0ad5a09371ff56e3eed7273922c9e4dcb395db18d3a6db"
+#define REF_SCALAR_SOURCE_HASH "b47748d330ffb816faf0a14374809c19a6bf8576d3f7f0a5b34cce6deed9104b"
 
 /* loop "cubic": augmented state [x], inputs [u] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_scalar"
-SOURCE_HASH = "1cf259d39331214c5d0ad5a09371ff56e3eed7273922c9e4dcb395db18d3a6db"
+SOURCE_HASH = "b47748d330ffb816faf0a14374809c19a6bf8576d3f7f0a5b34cce6deed9104b"
 DT = 0.001
 INPUTS = ['x']
 OUTPUTS = ['u']

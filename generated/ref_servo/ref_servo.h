@@ -26,7 +26,7 @@ extern "C" {
 #define REF_SERVO_N_TEL 8
 #define REF_SERVO_N_STAGES 1
 #define REF_SERVO_N_TEL_LOOP 8
-#define REF_SERVO_SOURCE_HASH "e3cf0d6d9bd79a57fe8f09992a414d3a14eddc45a37dbe18f164278de0765109"
+#define REF_SERVO_SOURCE_HASH "e93d6c6c845221f507b6a3b374c6794df6692f743bbd97cce223959798988864"
 
 /* loop "pitch": augmented state [int_theta, theta, q, z], inputs [u] */
 typedef struct {

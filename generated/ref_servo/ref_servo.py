@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_servo"
-SOURCE_HASH = "e3cf0d6d9bd79a57fe8f09992a414d3a14eddc45a37dbe18f164278de0765109"
+SOURCE_HASH = "e93d6c6c845221f507b6a3b374c6794df6692f743bbd97cce223959798988864"
 DT = 0.005
 INPUTS = ['theta', 'q', 'ref_theta', 'd']
 OUTPUTS = ['u']

@@ -9,7 +9,7 @@ Outputs : throttle, elevator, v_c, gamma_c, d_gamma, gamma_zem
 """
 
 MODEL = "uav"
-SOURCE_HASH = "50151858e146782a498a63d633e07cad0ffb6a5c6fe58960132abc3a68aca4dc"
+SOURCE_HASH = "80d3f29a85304641ae75428283c5e57127c832f0fde0d6d294484079a5a0f270"
 DT = 0.01
 INPUTS = ['Vt', 'alpha', 'beta', 'phi', 'theta', 'psi', 'p', 'q', 'r', 'xe', 'ye', 'h', 't', 'traj_x_gs', 'traj_h0', 'traj_gamma_deg', 'traj_h_flare', 'traj_tau_flare', 'traj_V', 'damaged_target']
 OUTPUTS = ['throttle', 'elevator', 'v_c', 'gamma_c', 'd_gamma', 'gamma_zem']

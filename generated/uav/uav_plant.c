@@ -70,5 +70,5 @@ long uav_plant_ws_size(void)
 
 const char *uav_plant_source_hash(void)
 {
-    return "50151858e146782a498a63d633e07cad0ffb6a5c6fe58960132abc3a68aca4dc";
+    return "80d3f29a85304641ae75428283c5e57127c832f0fde0d6d294484079a5a0f270";
 }

@@ -25,7 +25,7 @@ extern "C" {
 #define UAV_NDI_N_TEL 0
 #define UAV_NDI_N_STAGES 0
 #define UAV_NDI_N_TEL_LOOP 8
-#define UAV_NDI_SOURCE_HASH "093a239507b93addc528c4fa06e8acefa3033eeef2eb45816ede391261198e65"
+#define UAV_NDI_SOURCE_HASH "be5470acbda13cbeee169c5a985bd08b6f58a230c0e3ac7e6a0288dcaf9a1031"
 
 typedef struct {
     double stage_u[1];   /* outputs of all loops, in stage order (inputs to later stages) */
