@@ -77,19 +77,22 @@ def test_list_of_a_stale_model_loads_it(tmp_path, monkeypatch):
     assert list_cmd.model_entry("ref_servo")["description"] != "stale"
 
 
-def test_casadi_version_without_import_is_casadis():
-    import casadi
-
-    from ftgc_codegen.manifest import casadi_version
-
-    assert casadi_version() == casadi.__version__
+def test_casadi_import_is_lazy_in_manifest():
+    """Checking staleness (list) needs no CasADi: manifest imports it only to check the pinned version."""
+    code = "import sys, ftgc_codegen.manifest as m; m.input_hash('ref_servo'); print('casadi' in sys.modules)"
+    p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120,
+                       env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "False"
 
 
 def test_scenario_index_is_the_registry():
     from ftgc_codegen.scenario_index import NAMES
-    from ftgc_codegen.scenarios import scenario_names
+    from ftgc_codegen.scenarios import SCENARIOS
 
-    assert sorted(NAMES) == scenario_names()
+    # the project's scenarios (tests may register throw-away ones in this process)
+    builtin = sorted(n for n, s in SCENARIOS.items() if s.run.__module__.startswith("ftgc_codegen.scenarios."))
+    assert sorted(NAMES) == builtin
 
 
 def test_csv_in_one_call_is_the_csv_modules(tmp_path):
