@@ -215,7 +215,10 @@ def run(steps: int = 400, repeat: int = 5, native: bool = False, out: Path | Non
                 rows.append(("ratio", n, m, "slycot / C warm", np.median(tsy) / wm, np.nan, np.nan, ""))
 
     if not riccati_only:
+        from .bench_perf import perf_rows
+
         rows += _system_rows(repeat)
+        rows += perf_rows(repeat)  # issue 16: loop in C, CLI, campaign, check (ftgc_codegen/bench_perf.py)
     machine = _machine()
     doc = {"machine": machine, "steps": steps, "rows": [
         {"build": label, "n": n, "m": m, "what": what, "median": _num(med), "min": _num(lo), "max": _num(hi),
@@ -336,6 +339,9 @@ def _write_readme_table(readme: Path, doc: dict) -> None:
                ("b747", "controller step per call [us]", 0): "<= 60 us",
                ("b747", "b747-approach wall [s]", 0): "<= 2 s", ("build", "all models from clean [s]", 0): "<= 120 s",
                ("build", "no-op rebuild [s]", 0): "<= 2 s"}
+    from .bench_perf import TARGETS
+
+    targets.update(TARGETS)
     for r in doc["rows"]:
         if r["median"] is None or "loop mean" in r["what"] or r["build"] == "python":
             continue
@@ -344,7 +350,7 @@ def _write_readme_table(readme: Path, doc: dict) -> None:
         if r["unit"] == "rel":  # the worst case is the figure that matters
             lines.append(f"| {r['build']} {r['what']} (max) | {nm} | {r['max']:.2g} | {t} |")
             continue
-        unit = {"x": "x", "s": " s", "us": " us"}[r["unit"]]
+        unit = {"x": "x", "s": " s", "us": " us", "/min": "/min"}[r["unit"]]
         lines.append(f"| {r['build']} {r['what']} | {nm} | {r['median']:.3g}{unit} | {t} |")
     lines += ["", README_END]
     text = readme.read_text()
@@ -361,6 +367,8 @@ def _unit(label: str, what: str) -> str:
         return "x"
     if what.endswith("[rel]"):
         return "rel"
+    if what.endswith("[/min]"):
+        return "/min"
     return "s" if what.endswith("[s]") else "us"
 
 

@@ -264,13 +264,14 @@ def fly(controller: Any, plant: Plant, duration_s: float, *, x0: np.ndarray, u0:
     if stepping != "python":
         from . import closed_loop_c
 
-        why = closed_loop_c.unsupported(controller, plant, sensors, actuators)
+        why = closed_loop_c.unsupported(controller, plant, sensors, actuators, AircraftPlant)
         if why is None:
             k_end = closed_loop_c.run(controller, plant, n=n, dt=dt, x=x, applied=applied, u_cmd=u_cmd,
                                       meas_c=meas_c, meas_s=meas_s, app_c=app_c, app_u=app_u, t_in=t_in,
                                       wind_in=wind_in, cmd_u=cmd_u, cmd_o=cmd_o, idx=idx, u_idx=u_idx,
                                       perturb=perturb, schedule=schedule, configure=configure, stop=stop,
-                                      logs=dict(t=T, x=X, u_cmd=UC, u=UA, out=OUT, tel=TEL, status=ST, wind=WIND))
+                                      logs=dict(t=T, x=X, u_cmd=UC, u=UA, out=OUT, tel=TEL, status=ST, wind=WIND),
+                                      nonfinite=NonFiniteState)
             e = k_end + 1
             return Flight(T[:e], X[:e], UC[:e], UA[:e], OUT[:e], TEL[:e], list(plant.state_names),
                           list(plant.input_names), list(controller.output_names), tel_names, ST[:e],

@@ -76,10 +76,11 @@ def _loop_functions(ctrl: Any, runtime: list[str]) -> tuple:
     return _LIBS[key]
 
 
-def unsupported(controller: Any, plant: Any, sensors: Any, actuators: Any) -> str | None:
-    """Why this flight cannot be stepped in C (None: it can)."""
-    from .closed_loop import AircraftPlant
+def unsupported(controller: Any, plant: Any, sensors: Any, actuators: Any, aircraft_plant: type) -> str | None:
+    """Why this flight cannot be stepped in C (None: it can); aircraft_plant: closed_loop.AircraftPlant."""
     from .runtime import GeneratedController
+
+    AircraftPlant = aircraft_plant  # noqa: N806 (passed in: closed_loop imports this module, not the reverse)
 
     if not isinstance(controller, GeneratedController):
         return "the controller is not a loaded generated controller"
@@ -139,10 +140,10 @@ def run(controller: Any, plant: Any, *, n: int, dt: float, x: np.ndarray, applie
         meas_c: np.ndarray, meas_s: np.ndarray, app_c: np.ndarray, app_u: np.ndarray, t_in: int | None,
         wind_in: np.ndarray, cmd_u: np.ndarray, cmd_o: np.ndarray, idx: Mapping[str, int], u_idx: Mapping[str, int],
         perturb: Callable | None, schedule: Callable | None, configure: Callable | None, stop: Callable | None,
-        logs: dict[str, np.ndarray]) -> int:
+        logs: dict[str, np.ndarray], nonfinite: type[Exception]) -> int:
     """Fly rows 0..n into ``logs`` (fly()'s arrays); returns the last row flown (stop or n). Raises what the Python
-    loop raises, with the same messages."""
-    from .closed_loop import NonFiniteState
+    loop raises, with the same messages (nonfinite: closed_loop.NonFiniteState)."""
+    NonFiniteState = nonfinite  # noqa: N806
 
     gp = plant._plant
     runtime = list(controller.manifest["layout"]["plant"]["runtime"])

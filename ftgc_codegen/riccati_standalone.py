@@ -1,8 +1,8 @@
 """Standalone builds of the CARE solver (ftgc_codegen/c/ftgc_riccati.c) for its tests, the fuzzer and the benchmark.
 
 Renders the per-loop glue (templates/riccati.{h,c}.j2, as code generation does) for a list of (n, m) variants
-into a temporary directory, compiles them all into one shared library and loads it with ctypes.  Builds are
-cached per process (i.e. per pytest session).
+into build/riccati/<content key>/, compiles them (in parallel) into one shared library and loads it with ctypes.
+Builds are cached by content on disk and per process.
 
     lib = build([(4, 3), (7, 3)])
     s = lib.solver(7, 3)
@@ -183,14 +183,39 @@ class Library:
 
 
 _CACHE: dict = {}
-_TMP = None
+def _compile_all(cc: str, cflags: list[str], include: list[str], srcs: list[Path], so: Path) -> None:
+    """Each source to an object in parallel (one compiler per core), then one link: the same library as one
+    `cc ... -shared` call over all of them."""
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    cflags_c = [f for f in cflags if f != "-shared"]
+
+    def one(src: Path) -> Path:
+        obj = src.with_suffix(".o")
+        cmd = [cc, *cflags_c, *include, "-c", str(src), "-o", str(obj)]
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        if r.returncode != 0:
+            raise RuntimeError(f"compile failed: {' '.join(cmd)}\n{r.stdout}\n{r.stderr}")
+        return obj
+
+    with ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1)) as pool:
+        objs = list(pool.map(one, srcs))
+    cmd = [cc, *cflags, *map(str, objs), "-o", str(so), "-lm"]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"link failed: {' '.join(cmd)}\n{r.stdout}\n{r.stderr}")
 
 
 def build(variants, extra_sources: dict[str, str] | None = None, cflags=None,
           settings: RiccatiSettings | None = None) -> Library:
-    """Compile all (n, m) variants (plus optional extra C sources {name: text})
-    into one shared library; cached per process."""
-    global _TMP
+    """Compile all (n, m) variants (plus optional extra C sources {name: text}) into one shared library, cached by
+    content in build/riccati/<key>/ (build output, like the models' libraries) and per process."""
+    import os
+    import shutil
+
+    from . import paths
+
     variants = sorted(set((int(n), int(m)) for n, m in variants))
     cflags = list(cflags or CFLAGS)
     extra_sources = dict(extra_sources or {})
@@ -200,21 +225,25 @@ def build(variants, extra_sources: dict[str, str] | None = None, cflags=None,
     key = hashlib.sha1(key_src.encode()).hexdigest()[:16]
     if key in _CACHE:
         return _CACHE[key]
-    if _TMP is None:
-        _TMP = tempfile.TemporaryDirectory(prefix="ftgc_riccati_")
-    work = Path(_TMP.name) / key
-    srcs = []
-    for n, m in variants:
-        srcs += render(n, m, prefix_for(n, m), work, settings)
-    for name, text in extra_sources.items():
-        p = work / name
-        p.write_text(text)
-        srcs.append(p)
+    work = paths.BUILD / "riccati" / key
     so = work / f"libftgc_riccati_{key}.so"
-    cmd = ["gcc", *cflags, "-I", str(work), *INCLUDE, *map(str, srcs), "-o", str(so), "-lm"]
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    if r.returncode != 0:
-        raise RuntimeError(f"compile failed: {' '.join(cmd)}\n{r.stdout}\n{r.stderr}")
+    if not so.exists():
+        # rendered and compiled in a folder of this process, then moved into place: parallel test workers never
+        # see (or load) a half-built library
+        work.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{key}-", dir=work.parent))
+        srcs = []
+        for n, m in variants:
+            srcs += render(n, m, prefix_for(n, m), tmp, settings)
+        for name, text in extra_sources.items():
+            p = tmp / name
+            p.write_text(text)
+            srcs.append(p)
+        _compile_all("gcc", cflags, ["-I", str(tmp), *INCLUDE], srcs, tmp / so.name)
+        try:
+            os.replace(tmp, work)  # atomic; another process that got there first keeps its own
+        except OSError:
+            shutil.rmtree(tmp, ignore_errors=True)
     lib = Library(so, variants, work)
     _CACHE[key] = lib
     return lib

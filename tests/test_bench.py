@@ -103,3 +103,21 @@ def test_full_bench_has_every_figure(tmp_path: Path) -> None:
     sim_s = float(re.match(r"(\d+) s simulated", rows[("b747", 0, "b747-approach wall [s]")]["note"]).group(1))
     assert rows[("ratio", 0, "approach real time / wall")]["median"] == pytest.approx(
         sim_s / rows[("b747", 0, "b747-approach wall [s]")]["median"], rel=0.01)  # sim_s is printed rounded
+
+
+def test_issue16_figures_are_side_by_side_and_ratios_are_quotients():
+    """The C-stepped and Python-stepped flights of one bench run: both measured, bitwise equal, the ratio their
+    quotient; --help and list beside the numpy import (no timing judged)."""
+    from ftgc_codegen import bench_perf
+
+    rows, flight = bench_perf.flight_rows(2, duration_s=20.0)
+    rows += bench_perf.cli_rows(1)
+    r = {w: (med, note) for _, _, _, w, med, _, _, note in rows}
+    assert r["approach flight, C-stepped [s]"][1] == "bitwise equal to the Python-stepped: True"
+    ratio = r["approach flight Python / C"][0]
+    assert ratio == pytest.approx(r["approach flight, Python-stepped [s]"][0] / r["approach flight, C-stepped [s]"][0])
+    numpy_s = r["python -c 'import numpy' [s]"][0]
+    assert r["list / import numpy"][0] == pytest.approx(r["ftgc-gen list [s]"][0] / numpy_s)
+    assert flight > 0 and all(np.isfinite(v[0]) for v in r.values())
+    assert set(bench_perf.TARGETS) <= {("ratio", w, 0) for w in r} | {("ratio", "sim end to end / flight", 0),
+                                                                      ("ratio", "campaign runs/min / ideal", 0)}

@@ -29,6 +29,16 @@ def _sim(name: str, out: Path, *extra: str) -> dict:
     return json.loads(p.stdout)
 
 
+def _sim_here(name: str, out: Path, capsys, *extra: str) -> dict:
+    """`ftgc-gen sim` through the CLI's main in this process: no interpreter start and imports per scenario (the
+    process route is tested in tests/core/test_cli.py and by the slow full approach below)."""
+    from ftgc_codegen.cli import main
+
+    capsys.readouterr()
+    assert main(["sim", name, "--out", str(out), "--json", *extra]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
 def _gtm_data_missing() -> str | None:
     from models.gtm.data import find_path
 
@@ -37,14 +47,14 @@ def _gtm_data_missing() -> str | None:
 
 
 @pytest.mark.parametrize("name", BUILTIN)
-def test_scenario_writes_timeseries_plots_and_metrics(name, tmp_path):
+def test_scenario_writes_timeseries_plots_and_metrics(name, tmp_path, capsys):
     """The CLI's files hold the run: the same scenario run here gives the CSV's columns and values (to the 10
     digits written) and metrics.json; time starts at 0 with a constant step, nothing is NaN, every declared
     figure is a PNG of series the CSV holds, and run.json names the scenario and its parameters."""
     if name.startswith("gtm-") and _gtm_data_missing():
         pytest.skip(_gtm_data_missing())
     duration = SHORT.get(name, 5.0)
-    doc = _sim(name, tmp_path, "--duration", str(duration))
+    doc = _sim_here(name, tmp_path, capsys, "--duration", str(duration))
     res = SCENARIOS[name].run(duration_s=duration)
     with open(tmp_path / "timeseries.csv", newline="") as fh:
         rows = list(csv.reader(fh))
