@@ -19,13 +19,16 @@ run: setup
 	$(BIN)/ftgc-gen build
 	$(BIN)/ftgc-gen sim b747-approach --out out/b747-approach
 
+# the suite on every core (pytest-xdist; a file's tests stay together, so module fixtures are built once)
+PYTEST_JOBS ?= -n auto --dist loadfile
+
 test: setup
 	$(BIN)/ruff check ftgc_codegen models tests
 	$(BIN)/ftgc-gen build --check
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q $(PYTEST_JOBS)
 
 test-all: setup
-	$(BIN)/pytest -q -m "slow or not slow"
+	$(BIN)/pytest -q $(PYTEST_JOBS) -m "slow or not slow"
 
 lint: setup
 	$(BIN)/ruff check ftgc_codegen models tests

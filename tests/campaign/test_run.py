@@ -68,8 +68,9 @@ def _default_sigint() -> None:
 
 def test_interrupt_then_restart_skips_finished_runs(tmp_path: Path) -> None:
     """Interrupt a running campaign (SIGINT, as Ctrl-C) after its first run; the restart runs only the rest.
-    12 runs of 120 s simulated (~1 s each on 2 workers) so the rest cannot finish before the signal lands."""
-    f = write(tmp_path, SHORT.format(name="kill", duration=120.0, extra="",
+    12 runs of 120 s simulated (~1 s each on 2 workers) so the rest cannot finish before the signal lands: an
+    actuator lag keeps them on the Python-stepped loop (stepped in C a run takes a fifth of that)."""
+    f = write(tmp_path, SHORT.format(name="kill", duration=120.0, extra="\n[disturbances]\nactuator_lag = 0.1\n",
                                      params="elevator = [1.0, 0.8, 0.5]\nthrust = [1.0, 0.9, 0.8, 0.7]"))
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONUNBUFFERED="1")
