@@ -25,7 +25,9 @@ from .model import Controller, Model
 
 # -O3: the kernels are small fixed-size loops it unrolls and vectorises (~35 % faster Riccati step than -O2);
 # results are bitwise the same at every level (ISO C mode: no FP contraction, no reassociation).
-CFLAGS = ["-std=c99", "-O3", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+# -fno-semantic-interposition: CasADi's helpers (casadi_sq, ...) are external functions; without it every call in the
+# shared library goes through the PLT and none is inlined (~25 % of the closed loop's time; results bitwise the same).
+CFLAGS = ["-std=c99", "-O3", "-fno-semantic-interposition", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 
 
 @dataclass
@@ -196,6 +198,13 @@ def _work(funcs: list[ca.Function]) -> dict[str, int]:
     return work
 
 
+def listing(model: Model) -> dict:
+    """The model as `ftgc-gen list` describes it (the interface is the manifest's own ``interface``)."""
+    return {"description": model.description, "loops": [lp.describe() for lp in model.loops],
+            "controller_inputs": model.controller.input_names if model.controller else [],
+            "controller_outputs": list(model.controller.output_names) if model.controller else []}
+
+
 def generate(model: Model, folder: Path) -> list[Path]:
     """Write generated/<model>/ into ``folder``; returns the files written (sorted)."""
     check_casadi()
@@ -278,6 +287,10 @@ def generate(model: Model, folder: Path) -> list[Path]:
     # the layout is complete before the controller and plant files are written: their headers record its hash
     # (manifest.verify_layout), so a hand-edited layout is refused instead of trusted
     to_come = ([f"{model.name}_controller.c"] if has_ctrl else []) + ([f"{model.name}_plant.c"] if plant_funcs else [])
+    if has_ctrl and plant_funcs:
+        layout["loop"] = True
+        to_come.append(f"{model.name}_loop.c")
+    layout["listing"] = listing(model)  # what `ftgc-gen list` prints, read from here without loading the model
     layout["c_sources"] = sorted([p.name for p in written if p.suffix == ".c"] + to_come)
     ctx["layout_hash"] = layout_hash(json.loads(json.dumps(layout)))  # as manifest.json will read back
     if has_ctrl:
@@ -294,6 +307,9 @@ def generate(model: Model, folder: Path) -> list[Path]:
                nx=12, nu=len(plant_info["inputs"]), np=len(plant_info["params"]), ne=len(plant_info["environment"]),
                env_names=plant_info["environment"], casadi=_work(plant_funcs), f_fn=plant_info["f"],
                rk4_fn=plant_info["rk4"])
+        if has_ctrl:  # the closed loop stepped in C (ftgc_codegen.closed_loop_c)
+            render("loop.h.j2", f"{model.name}_loop.h", runtime=plant_info["runtime"])
+            render("loop.c.j2", f"{model.name}_loop.c", runtime=plant_info["runtime"])
     sources = sorted(p.name for p in written if p.suffix == ".c")
     assert sources == layout["c_sources"], (sources, layout["c_sources"])  # the layout named every C file
     # relative to generated/<model> where it is committed (not to ``folder``, which may be a temporary check folder)

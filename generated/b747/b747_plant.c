@@ -70,7 +70,7 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "8145d47db3568b97af1a94d7136b11206037d8a30e2ca63dd51bf7c636697890";
+    return "f929f951ebc51c3795ea3917a9dcfedb4efc30892786bbfca36c446e2957eab1";
 }
 
 const char *b747_plant_describe(int *counts)

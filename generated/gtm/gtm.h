@@ -27,7 +27,7 @@ extern "C" {
 #define GTM_N_TEL 16
 #define GTM_N_STAGES 2
 #define GTM_N_TEL_LOOP 8
-#define GTM_SOURCE_HASH "c0d7a2bcff1e7eced6964f034f4095bc3262e59f7abbe8fb06127cf08feb747e"
+#define GTM_SOURCE_HASH "ee4c905e4c30c343cb164e6ad56a74bd7b12c01b0c39fc8b4b4f55c40ff4cb07"
 
 /* loop "sp": augmented state [int_dalpha, dalpha, q, z], inputs [de] */
 typedef struct {
@@ -88,7 +88,7 @@ int gtm_set_dyn(gtm_ws *ws, const double *z);
 
 /* Self-description for the loader: the hash of manifest.json's "layout" this controller was generated with, and
  * its counts (fills GTM_N_DESCRIBE ints: inputs, outputs, telemetry, controller states, loops). */
-#define GTM_LAYOUT_HASH "55aa1c5b5fffe18b01f2e7bffd4c1f2530f654895feb281f31328942b23aedbd"
+#define GTM_LAYOUT_HASH "7f3785838df9c88b4bc48b55f0b54246fa21b7eaee9d61708dedf55779627160"
 #define GTM_N_DESCRIBE 5
 const char *gtm_describe(int *counts);
 

@@ -74,7 +74,7 @@ long gtm_plant_ws_size(void)
 
 const char *gtm_plant_source_hash(void)
 {
-    return "c0d7a2bcff1e7eced6964f034f4095bc3262e59f7abbe8fb06127cf08feb747e";
+    return "ee4c905e4c30c343cb164e6ad56a74bd7b12c01b0c39fc8b4b4f55c40ff4cb07";
 }
 
 const char *gtm_plant_describe(int *counts)

@@ -46,7 +46,7 @@ const char *gtm_plant_source_hash(void);
 
 /* Self-description for the loader: the hash of manifest.json's "layout" this plant was generated with, and its
  * counts (fills GTM_PLANT_N_DESCRIBE ints: states, inputs, parameters, run-time inputs). */
-#define GTM_PLANT_LAYOUT_HASH "55aa1c5b5fffe18b01f2e7bffd4c1f2530f654895feb281f31328942b23aedbd"
+#define GTM_PLANT_LAYOUT_HASH "7f3785838df9c88b4bc48b55f0b54246fa21b7eaee9d61708dedf55779627160"
 #define GTM_PLANT_N_DESCRIBE 4
 const char *gtm_plant_describe(int *counts);
 

@@ -26,7 +26,7 @@ extern "C" {
 #define REF_BLEND_N_TEL 8
 #define REF_BLEND_N_STAGES 1
 #define REF_BLEND_N_TEL_LOOP 8
-#define REF_BLEND_SOURCE_HASH "6ccd090847d19963fd091ee8979002708ea5a78f07923c01bf7d1e38cc57d981"
+#define REF_BLEND_SOURCE_HASH "795b665d087545055723f50849dd443d028614e3c8d1b0f73e3e390d65991536"
 
 /* loop "coupled": augmented state [x1, x2, x3], inputs [u1, u2] */
 typedef struct {
@@ -75,7 +75,7 @@ int ref_blend_set_dyn(ref_blend_ws *ws, const double *z);
 
 /* Self-description for the loader: the hash of manifest.json's "layout" this controller was generated with, and
  * its counts (fills REF_BLEND_N_DESCRIBE ints: inputs, outputs, telemetry, controller states, loops). */
-#define REF_BLEND_LAYOUT_HASH "074aee7b0a99c37bb835632169efebbccb4260b8a6d095680a54b12d7c4d6b7e"
+#define REF_BLEND_LAYOUT_HASH "cb66d3bcc32598ce2973b8dcc38626aa3d8ec021482eb8d1553a36f7e5f663df"
 #define REF_BLEND_N_DESCRIBE 5
 const char *ref_blend_describe(int *counts);
 

@@ -26,7 +26,7 @@ extern "C" {
 #define REF_SCALAR_N_TEL 8
 #define REF_SCALAR_N_STAGES 1
 #define REF_SCALAR_N_TEL_LOOP 8
-#define REF_SCALAR_SOURCE_HASH "48b4ff7933cd4ee53301fca23fe76f9e6984422a19d3fd7636778f2c0ee2ccb0"
+#define REF_SCALAR_SOURCE_HASH "4c5558e02b1ff8ead60b5880fa439cc5a60c7c5c61006e1159f1179a31678893"
 
 /* loop "cubic": augmented state [x], inputs [u] */
 typedef struct {
@@ -75,7 +75,7 @@ int ref_scalar_set_dyn(ref_scalar_ws *ws, const double *z);
 
 /* Self-description for the loader: the hash of manifest.json's "layout" this controller was generated with, and
  * its counts (fills REF_SCALAR_N_DESCRIBE ints: inputs, outputs, telemetry, controller states, loops). */
-#define REF_SCALAR_LAYOUT_HASH "ccee4af56703176a37903b7cb92e415e583ff7857c3f47faea740eb0dc560b98"
+#define REF_SCALAR_LAYOUT_HASH "b6c636f75af3ce273872b8c65d0a5390abeb0af0c2f9fdcca5588acfb3f1980b"
 #define REF_SCALAR_N_DESCRIBE 5
 const char *ref_scalar_describe(int *counts);
 

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_scalar"
-SOURCE_HASH = "48b4ff7933cd4ee53301fca23fe76f9e6984422a19d3fd7636778f2c0ee2ccb0"
+SOURCE_HASH = "4c5558e02b1ff8ead60b5880fa439cc5a60c7c5c61006e1159f1179a31678893"
 DT = 0.001
 INPUTS = ['x']
 OUTPUTS = ['u']

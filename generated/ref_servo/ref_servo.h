@@ -26,7 +26,7 @@ extern "C" {
 #define REF_SERVO_N_TEL 8
 #define REF_SERVO_N_STAGES 1
 #define REF_SERVO_N_TEL_LOOP 8
-#define REF_SERVO_SOURCE_HASH "ef589e8b82f208dcf54c1a5a791ed583461458cec3ce9c4de60c59f7c5a164e9"
+#define REF_SERVO_SOURCE_HASH "1af94a36f075c04dd404c1dbb02f2b65e75e5c62c0a69ec6a85499976debe4e1"
 
 /* loop "pitch": augmented state [int_theta, theta, q, z], inputs [u] */
 typedef struct {
@@ -75,7 +75,7 @@ int ref_servo_set_dyn(ref_servo_ws *ws, const double *z);
 
 /* Self-description for the loader: the hash of manifest.json's "layout" this controller was generated with, and
  * its counts (fills REF_SERVO_N_DESCRIBE ints: inputs, outputs, telemetry, controller states, loops). */
-#define REF_SERVO_LAYOUT_HASH "f995cb45fc4a5c18c021535f6c05bfeb4b39c80f5f54e0ee99fcd72463f38fa9"
+#define REF_SERVO_LAYOUT_HASH "32386788ea078cc8540640528e50644438691572036e7b4e40b1f37a43da5e4d"
 #define REF_SERVO_N_DESCRIBE 5
 const char *ref_servo_describe(int *counts);
 

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_servo"
-SOURCE_HASH = "ef589e8b82f208dcf54c1a5a791ed583461458cec3ce9c4de60c59f7c5a164e9"
+SOURCE_HASH = "1af94a36f075c04dd404c1dbb02f2b65e75e5c62c0a69ec6a85499976debe4e1"
 DT = 0.005
 INPUTS = ['theta', 'q', 'ref_theta', 'd']
 OUTPUTS = ['u']

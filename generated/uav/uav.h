@@ -26,7 +26,7 @@ extern "C" {
 #define UAV_N_TEL 8
 #define UAV_N_STAGES 1
 #define UAV_N_TEL_LOOP 8
-#define UAV_SOURCE_HASH "5461cf8d3b3fdd1e7c6d513954eeb07a35c28c78d768522b729cb940cdcaa55c"
+#define UAV_SOURCE_HASH "5235b50e54bbdf4624f1723343912ea788bb7df52e725ca9b5f21d0c67ea9350"
 
 /* loop "glide": augmented state [int_e_d, e_v, d_alpha, q, d_theta, e_d, d_throttle, d_elevator, z], inputs [d_throttle, d_elevator] */
 typedef struct {
@@ -75,7 +75,7 @@ int uav_set_dyn(uav_ws *ws, const double *z);
 
 /* Self-description for the loader: the hash of manifest.json's "layout" this controller was generated with, and
  * its counts (fills UAV_N_DESCRIBE ints: inputs, outputs, telemetry, controller states, loops). */
-#define UAV_LAYOUT_HASH "664a3ce0b646c74607c81010a60c53d5b7a01661a5cbd66d5ea5a86e020587e7"
+#define UAV_LAYOUT_HASH "ef457b74ed75d1e58459dcc92b3403d051d233e9acbf3cee84f35e61526f4159"
 #define UAV_N_DESCRIBE 5
 const char *uav_describe(int *counts);
 

@@ -70,7 +70,7 @@ long uav_plant_ws_size(void)
 
 const char *uav_plant_source_hash(void)
 {
-    return "5461cf8d3b3fdd1e7c6d513954eeb07a35c28c78d768522b729cb940cdcaa55c";
+    return "5235b50e54bbdf4624f1723343912ea788bb7df52e725ca9b5f21d0c67ea9350";
 }
 
 const char *uav_plant_describe(int *counts)

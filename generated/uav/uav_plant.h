@@ -43,7 +43,7 @@ const char *uav_plant_source_hash(void);
 
 /* Self-description for the loader: the hash of manifest.json's "layout" this plant was generated with, and its
  * counts (fills UAV_PLANT_N_DESCRIBE ints: states, inputs, parameters, run-time inputs). */
-#define UAV_PLANT_LAYOUT_HASH "664a3ce0b646c74607c81010a60c53d5b7a01661a5cbd66d5ea5a86e020587e7"
+#define UAV_PLANT_LAYOUT_HASH "ef457b74ed75d1e58459dcc92b3403d051d233e9acbf3cee84f35e61526f4159"
 #define UAV_PLANT_N_DESCRIBE 4
 const char *uav_plant_describe(int *counts);
 

@@ -25,7 +25,7 @@ extern "C" {
 #define UAV_NDI_N_TEL 0
 #define UAV_NDI_N_STAGES 0
 #define UAV_NDI_N_TEL_LOOP 8
-#define UAV_NDI_SOURCE_HASH "ec7a932f9d25fcdc06ffb1cd4b96a7071ab22187e2827d7e343bf0c7d18e970a"
+#define UAV_NDI_SOURCE_HASH "dd1fe98100e1bb7956991ee126520c509a2e5249597980167b6315566abdc2b0"
 
 typedef struct {
     double stage_u[1];   /* outputs of all loops, in stage order (inputs to later stages) */
@@ -62,7 +62,7 @@ int uav_ndi_set_dyn(uav_ndi_ws *ws, const double *z);
 
 /* Self-description for the loader: the hash of manifest.json's "layout" this controller was generated with, and
  * its counts (fills UAV_NDI_N_DESCRIBE ints: inputs, outputs, telemetry, controller states, loops). */
-#define UAV_NDI_LAYOUT_HASH "b47b624fa641341d25f536adb0c062f0dd814dfc5c3c4de01c99fcd7329aefd4"
+#define UAV_NDI_LAYOUT_HASH "2a22929ad56ebea4b02a75016d3dcc84e2d5cdb90e2e00ed8a34c146aeb7115b"
 #define UAV_NDI_N_DESCRIBE 5
 const char *uav_ndi_describe(int *counts);
 
