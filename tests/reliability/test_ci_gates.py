@@ -40,11 +40,13 @@ def test_the_make_targets_run_the_gates_in_order(tmp_path: Path) -> None:
     venv = tmp_path / "venv"
     venv.mkdir()
     (venv / ".installed").touch()  # newer than pyproject.toml: no set-up step in the plan
-    p = subprocess.run(["make", "-n", "-C", str(ROOT), f"VENV={venv}", "test", "check", "sanitize"],
+    p = subprocess.run(["make", "-n", "-C", str(ROOT), f"VENV={venv}", "PYTEST_JOBS=-n 2", "test", "check",
+                        "sanitize"],
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stderr
     plan = [ln.replace(f"{venv}/bin/", "") for ln in p.stdout.splitlines() if ln.startswith(str(venv))]
-    assert plan == ["ruff check ftgc_codegen models tests", "ftgc-gen build --check", "pytest -q", "ftgc-gen check",
+    assert plan == ["ruff check ftgc_codegen models tests", "ftgc-gen build --check", "pytest -q -n 2",
+                    "ftgc-gen check",
                     "python -m ftgc_codegen.fuzz werror", "python -m ftgc_codegen.fuzz sanitize"], plan
 
 
