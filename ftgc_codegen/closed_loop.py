@@ -68,6 +68,7 @@ class AircraftPlant:
         self.environment = environment
         self.substeps = int(substeps)
         self._onsets = sorted(set(self.damage.onset_times))
+        self._varies = self.damage.time_varying(self.aircraft)
         self._p_cache: dict[int, np.ndarray] = {}
         self.x = np.zeros(len(self.state_names))
         self.applied = np.zeros(len(self.input_names))  # what the surfaces do (stuck ones where they stuck)
@@ -86,6 +87,8 @@ class AircraftPlant:
 
     def params(self, t: float) -> np.ndarray:
         """Damage parameters p(t): piecewise constant between onsets, evaluated once per interval."""
+        if self._varies:  # a parameter runaway (e.g. the stabilizer) moves p between onsets
+            return np.asarray(self.damage.params(t, self.aircraft), dtype=float)
         k = int(np.searchsorted(self._onsets, t, side="right"))
         if k not in self._p_cache:
             self._p_cache[k] = np.asarray(self.damage.params(t, self.aircraft), dtype=float)

@@ -12,9 +12,22 @@ Syntax: comma-separated items ``KEY=VALUE[@ONSET]`` (ONSET in seconds, default 0
   thrust=0.8@2            thrust factor on all engines (0..1)
   aero=1.2                scale on all aerodynamic coefficients (uncertainty, e.g. 0.8 or 1.2)
   case=6@10               GTM structural damage case (integer; the GTM model uses it)
+  hyd3=out@8              hydraulic system 3 lost: every surface group loses the share of its panels that no
+                          other live system drives (the aircraft's HYDRAULIC_PANELS; 'out' is the only value)
+  d_lift=-0.04@8          aerodynamic increment added to a coefficient the aircraft declares as a parameter
+                          named d_* (B747: d_lift, d_drag, d_roll, d_yaw = Delta CL, CD, Cl, Cn); any finite number
+  rudder=runaway:max@3    runaway: from where it is at the onset the surface moves to max / min / a position
+  rudder=runaway:10deg:5dps@3    (deg or rad) at a rate (dps or radps; default the actuator's rate limit), then
+                          stays there; the controller's commands are ignored from the onset
+  stabilizer=runaway:2deg:0.5dps@10   the same on a position parameter (B747 stabilizer [rad] off its trim
+                          setting): from its healthy value at the rate given (required) to the position (required)
+
+Engines lost by number are engine<N>=out (a separated engine: no thrust and no windmill drag; the model has no
+windmill-drag or gyroscopic terms). A jam is stuck:POS (instantly) or runaway:POS:RATE (at a rate).
 
 Factors that act on the same parameter compose by multiplication (thrust=0.8, engine1=0.5 gives engine 1 0.4);
-a structural case replaces the previous one. The damaged plant is f(x, u_eff, p(t)): ``Damage.params`` gives p(t)
+a structural case replaces the previous one; increments (d_*) add; hydraulic losses combine (a panel is lost when
+all its systems are). The damaged plant is f(x, u_eff, p(t)): ``Damage.params`` gives p(t)
 (Lambda, thrust, aero, case live in the aircraft's parameter vector, so a controller built on f sees them), and
 ``Damage.effective_u`` turns the commanded input into the effective one (stuck surfaces). Lambda is applied in p, not in
 u, because one command may drive several surfaces with separate Lambdas (B747 inboard/outboard elevators).
@@ -33,7 +46,8 @@ from ..errors import FtgcError
 from .base import Aircraft
 
 DEG = math.pi / 180.0
-GENERIC_KEYWORDS = ("<surface>", "<surface>=stuck[:POS|:min|:max]", "engine<N>", "thrust", "aero", "case")
+GENERIC_KEYWORDS = ("<surface>", "<surface>=stuck[:POS|:min|:max]", "<surface>=runaway:POS|min|max[:RATE]",
+                    "engine<N>", "thrust", "aero", "case", "hyd<N>=out", "d_<coefficient>")
 
 
 class DamageSpecError(FtgcError):
@@ -45,11 +59,12 @@ class DamageItem:
     """One damage: what (key, kind), how much (value), stuck mode, onset time [s], and the token it came from."""
 
     key: str
-    kind: str  # effectiveness | stuck | engine | thrust | aero | case
+    kind: str  # effectiveness | stuck | runaway | engine | thrust | aero | case | hydraulic | increment
     value: float | None
     onset: float = 0.0
-    stuck_mode: str = ""  # hold | at | min | max
+    stuck_mode: str = ""  # hold | at | min | max (stuck and runaway)
     token: str = ""
+    rate: float | None = None  # runaway rate [unit/s]; None: the actuator's rate limit
 
 
 _NUM = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
@@ -92,6 +107,15 @@ def _parse_item(token: str) -> DamageItem:
         if v <= 0:
             raise DamageSpecError(f"aero scale must be > 0 in {token!r}")
         return DamageItem(key, "aero", v, onset, token=token)
+    mh = re.fullmatch(r"hyd(\d+)", key)
+    if mh:
+        if val != "out":
+            raise DamageSpecError(f"a hydraulic system is lost as hyd<N>=out; {val!r} in {token!r}")
+        return DamageItem(key, "hydraulic", float(mh.group(1)), onset, token=token)
+    if key.startswith("d_"):
+        return DamageItem(key, "increment", _number(val, token, "coefficient increment"), onset, token=token)
+    if val.startswith("runaway"):
+        return _parse_runaway(key, val, onset, token)
     m = re.fullmatch(r"engine(\d+)", key)
     if m or key == "thrust":
         v = 0.0 if val == "out" else _number(val, token, "thrust factor")
@@ -118,6 +142,29 @@ def _parse_item(token: str) -> DamageItem:
     return DamageItem(key, "effectiveness", v, onset, token=token)
 
 
+def _parse_runaway(key: str, val: str, onset: float, token: str) -> DamageItem:
+    """runaway:POS[:RATE] with POS = min | max | a number with deg/rad, RATE a number with dps/radps."""
+    parts = val.split(":")
+    if parts[0] != "runaway" or len(parts) not in (2, 3):
+        raise DamageSpecError(f"write runaway:POS or runaway:POS:RATE (e.g. runaway:max:10dps) in {token!r}")
+    pos = parts[1].strip()
+    value, mode = None, pos
+    if pos not in ("min", "max"):
+        mm = re.fullmatch(rf"({_NUM})\s*(deg|rad)?", pos)
+        if not mm:
+            raise DamageSpecError(f"bad runaway position {pos!r} in {token!r} (max, min, 5deg, 0.1rad)")
+        value, mode = float(mm.group(1)) * (1.0 if mm.group(2) == "rad" else DEG), "at"
+    rate = None
+    if len(parts) == 3:
+        mr = re.fullmatch(rf"({_NUM})\s*(dps|radps)?", parts[2].strip())
+        if not mr:
+            raise DamageSpecError(f"bad runaway rate {parts[2]!r} in {token!r} (e.g. 10dps, 0.2radps)")
+        rate = float(mr.group(1)) * (1.0 if mr.group(2) == "radps" else DEG)
+        if not (math.isfinite(rate) and rate > 0):
+            raise DamageSpecError(f"runaway rate must be > 0 in {token!r}")
+    return DamageItem(key, "runaway", value, onset, mode, token, rate)
+
+
 def allowed_keywords(aircraft: Aircraft) -> list[str]:
     """The damage keywords an aircraft accepts (from its input and parameter names)."""
     kws: set[str] = set()
@@ -134,8 +181,30 @@ def allowed_keywords(aircraft: Aircraft) -> list[str]:
             kws.add("aero")
         if n == "case":
             kws.add("case")
+        if n.startswith("d_"):
+            kws.add(n)
+    kws.update(f"hyd{k}" for k in _hydraulic_systems(aircraft))
     kws.update(i.name for i in aircraft.inputs if i.unit == "rad")
+    kws.update(_position_params(aircraft))
     return sorted(kws)
+
+
+def _hydraulic_systems(aircraft: Aircraft) -> set[int]:
+    panels = getattr(aircraft, "HYDRAULIC_PANELS", {})
+    return {k for group in panels.values() for panel in group for k in panel}
+
+
+def _position_params(aircraft: Aircraft) -> list[str]:
+    """Parameters that are a surface position [rad] a runaway can drive (B747: stabilizer)."""
+    return [n for n in getattr(aircraft, "PLANT_ONLY_PARAMS", ()) if n == "stabilizer"]
+
+
+def _ramp(start: float, target: float, rate: float, dt: float) -> float:
+    """From start towards target at rate, dt after the onset; there after |target - start| / rate."""
+    if dt <= 0.0:
+        return start
+    step = rate * dt
+    return target if abs(target - start) <= step else start + math.copysign(step, target - start)
 
 
 @dataclass
@@ -160,6 +229,11 @@ class Damage:
             ok = it.key in allowed
             if it.kind == "stuck":
                 ok = it.key in aircraft.input_names
+            elif it.kind == "runaway":
+                ok = it.key in aircraft.input_names or it.key in _position_params(aircraft)
+                if ok and it.key not in aircraft.input_names and (it.rate is None or it.stuck_mode != "at"):
+                    raise DamageSpecError(f"a runaway of the parameter {it.key!r} needs a position and a rate "
+                                          f"(e.g. {it.key}=runaway:2deg:0.5dps@10) in {it.token!r}")
             elif it.kind == "effectiveness":
                 ok = bool(self._lam_params(it.key, aircraft))
             if not ok:
@@ -173,6 +247,10 @@ class Damage:
     @property
     def onset_times(self) -> list[float]:
         return sorted({it.onset for it in self.items})
+
+    def time_varying(self, aircraft: Aircraft) -> bool:
+        """True when p(t) changes between onsets (a parameter runaway): p must then be evaluated every step."""
+        return any(it.kind == "runaway" and it.key not in aircraft.input_names for it in self.items)
 
     def reset(self) -> None:
         """Forget held positions (call before each simulation)."""
@@ -198,17 +276,33 @@ class Damage:
                 p[names.index("k_aero")] *= it.value
             elif it.kind == "case":
                 p[names.index("case")] = it.value
+            elif it.kind == "increment":
+                p[names.index(it.key)] += it.value
+            elif it.kind == "runaway" and it.key in names:
+                i = names.index(it.key)
+                p[i] = _ramp(float(p[i]), float(it.value), float(it.rate), t - it.onset)
+        lost = {int(it.value) for it in self.items if it.kind == "hydraulic" and t >= it.onset}
+        for group, panels in (getattr(aircraft, "HYDRAULIC_PANELS", {}) if lost else {}).items():
+            if group in names:
+                alive = sum(1 for panel in panels if set(panel) - lost)
+                p[names.index(group)] *= alive / len(panels)
         return p
 
     def effective_u(self, t: float, u_cmd: Sequence[float], aircraft: Aircraft) -> np.ndarray:
         """Effective input: stuck surfaces replace their command (hold / position / hard-over) after onset."""
         u = np.array(u_cmd, dtype=float)
         for it in self.items:
-            if it.kind != "stuck" or t < it.onset:
+            if it.kind not in ("stuck", "runaway") or t < it.onset or it.key not in aircraft.input_names:
                 continue
             i = aircraft.input_names.index(it.key)
             spec = aircraft.inputs[i]
-            if it.stuck_mode == "hold":
+            if it.kind == "runaway":
+                start = self._held.setdefault(it.key, float(u[i]))
+                target = spec.hi if it.stuck_mode == "max" else spec.lo if it.stuck_mode == "min" else \
+                    min(max(float(it.value), spec.lo), spec.hi)
+                rate = it.rate if it.rate is not None else (spec.rate if spec.rate is not None else math.inf)
+                u[i] = _ramp(start, target, rate, t - it.onset)
+            elif it.stuck_mode == "hold":
                 u[i] = self._held.setdefault(it.key, float(u[i]))
             elif it.stuck_mode == "at":
                 u[i] = min(max(float(it.value), spec.lo), spec.hi)

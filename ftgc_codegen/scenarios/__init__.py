@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from . import b747, b747_landing, gtm, reference, uav  # noqa: F401  (registers the scenarios)
+from . import b747, b747_failures, b747_landing, gtm, reference, uav  # noqa: F401  (registers the scenarios)
 from .base import SCENARIOS, Scenario, SimResult, get_scenario, scenario_names
 
 __all__ = ["SCENARIOS", "Scenario", "SimResult", "get_scenario", "scenario_names"]

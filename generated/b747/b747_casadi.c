@@ -170,7 +170,7 @@ static const casadi_int casadi_s19[3] = {14, 1, 1};
 static const casadi_int casadi_s20[3] = {12, 1, 1};
 static const casadi_int casadi_s21[3] = {7, 1, 1};
 
-static const casadi_real casadi_zeros[12] = 
+static const casadi_real casadi_zeros[14] = 
   {0.};
 
 /* b747_speed_glue:(in[55],stage_u[9],xc[0],stage_K[64])->(x,ref,theta[24],setpoint,u_init) */
@@ -16207,7 +16207,7 @@ CASADI_SYMBOL_EXPORT int b747_xc_rate_work_bytes(casadi_int *sz_arg, casadi_int*
   return 0;
 }
 
-/* b747_plant_xdot:(x[12],u[7],p[9],env[12])->(xdot[12]) */
+/* b747_plant_xdot:(x[12],u[7],p[14],env[12])->(xdot[12]) */
 static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -17081,11 +17081,16 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a24=(a24+a01);
   a01=arg[1]? arg[1][1] : 0;
   a24=(a24*a01);
+  a01=arg[2]? arg[2][13] : 0;
+  a01=(2.*a01);
+  a24=(a24+a01);
   a53=(a53*a24);
   a56=(a56+a53);
   a53=-8.0000000000000002e-02;
   a01=arg[1]? arg[1][6] : 0;
   a53=(a53*a01);
+  a56=(a56+a53);
+  a53=arg[2]? arg[2][9] : 0;
   a56=(a56+a53);
   a53=sin(a22);
   a42=(a56*a53);
@@ -17462,6 +17467,8 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a57=(a57+a59);
   a59=2.9999999999999999e-02;
   a59=(a59*a01);
+  a57=(a57+a59);
+  a59=arg[2]? arg[2][10] : 0;
   a57=(a57+a59);
   a59=cos(a22);
   a01=(a57*a59);
@@ -18665,6 +18672,8 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a09=(a09*a60);
   a09=(a09*a62);
   a56=(a56+a09);
+  a09=arg[2]? arg[2][11] : 0;
+  a56=(a56+a09);
   a09=(a56*a59);
   a57=(a12<a23);
   a55=1.4417130438247325e-01;
@@ -19366,6 +19375,8 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a68=(a68+a55);
   a68=(a68*a60);
   a68=(a68*a62);
+  a65=(a65+a68);
+  a68=arg[2]? arg[2][12] : 0;
   a65=(a65+a68);
   a68=(a65*a53);
   a09=(a09-a68);
@@ -20234,7 +20245,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* b747_plant_xdot_sparsity_in(casadi_int i)
   switch (i) {
     case 0: return casadi_s20;
     case 1: return casadi_s21;
-    case 2: return casadi_s1;
+    case 2: return casadi_s19;
     case 3: return casadi_s20;
     default: return 0;
   }
@@ -20272,7 +20283,7 @@ CASADI_SYMBOL_EXPORT int b747_plant_xdot_work_bytes(casadi_int *sz_arg, casadi_i
   return 0;
 }
 
-/* b747_plant_rk4:(x[12],u[7],p[9],env[12],dt)->(x_next[12]) */
+/* b747_plant_rk4:(x[12],u[7],p[14],env[12],dt)->(x_next[12]) */
 static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -20393,7 +20404,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* b747_plant_rk4_sparsity_in(casadi_int i) 
   switch (i) {
     case 0: return casadi_s20;
     case 1: return casadi_s21;
-    case 2: return casadi_s1;
+    case 2: return casadi_s19;
     case 3: return casadi_s20;
     case 4: return casadi_s4;
     default: return 0;

@@ -70,5 +70,5 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "bd7275f0906510f7145b53e0f64637706cfde92693e788b1c3da6f5d1aad70ff";
+    return "0730b3be4da9cc374d30c3a576d96e883174fc24f3da627a7d27ded80370fb39";
 }

@@ -197,10 +197,35 @@ class B747(Aircraft):
     setting, gear, speedbrake): clean from FC3-FC10, flaps 20 / 30 from FC2 / FC1 (data.json "configurations")."""
 
     name = "b747"
-    param_names = ("lam_elevator_in", "lam_elevator_out", "lam_aileron", "lam_rudder",
-                   "k_thrust_1", "k_thrust_2", "k_thrust_3", "k_thrust_4", "k_aero")
-    param_defaults = (1.0,) * 9
+    # The first nine parameters are the seed's damage (eq. 2.47-2.48 Lambda, thrust, aero scale): the controller's
+    # design models take them and the controller has an est_* estimate of each (ESTIMATED_PARAMS). The five after
+    # them (issue 14) act on the plant only: aerodynamic increments of a damaged wing (stability axes, added to
+    # eq. 2.39, 2.40, 2.42, 2.44) and the stabilizer's deflection from its trim setting; at their defaults (0) the
+    # plant is the healthy one, bit for bit (x + 0.0 == x).
+    ESTIMATED_PARAMS = ("lam_elevator_in", "lam_elevator_out", "lam_aileron", "lam_rudder",
+                        "k_thrust_1", "k_thrust_2", "k_thrust_3", "k_thrust_4", "k_aero")
+    PLANT_ONLY_PARAMS = ("d_lift", "d_drag", "d_roll", "d_yaw", "stabilizer")
+    param_names = ESTIMATED_PARAMS + PLANT_ONLY_PARAMS
+    param_defaults = (1.0,) * 9 + (0.0,) * 5
     n_engines = 4
+    # Stabilizer effectiveness relative to the elevator: CR-2144 gives only the elevator derivatives; an elevator
+    # of ~25-30 % of the tail chord has a flap effectiveness tau ~ 0.5 (thin-airfoil theory, Glauert: 0.61 at
+    # 25 %, with the usual empirical ~0.8 correction), so one radian of stabilizer acts as 1 / tau = 2 rad of
+    # elevator (CL_ih = CL_de / tau, Cm_ih = Cm_de / tau). Assumption.
+    STABILIZER_PER_ELEVATOR = 2.0
+    # Hydraulic systems 1-4 driving each surface group, one tuple of systems per panel; a panel works while any of
+    # its systems has pressure, a group's effectiveness is the share of its panels that work (hinge-moment and
+    # rate reductions of a half-powered panel are not modelled). ASSUMPTION, not a checked Boeing assignment: the
+    # 747-100/200's four-system pattern as summarised in public accounts of El Al 1862 (Netherlands Aviation Safety
+    # Board AAR 92-11: systems 3 and 4 lost with engines 3 and 4; the crew kept pitch, roll and yaw control): left
+    # panels on systems 1/2, right panels on 3/4, outboard elevators on one system each, the two rudder halves on
+    # 1+3 (upper) and 2+4 (lower).
+    HYDRAULIC_PANELS = {
+        "lam_elevator_in": ((1, 2), (3, 4)),  # left inboard, right inboard elevator
+        "lam_elevator_out": ((1,), (4,)),  # left outboard, right outboard elevator
+        "lam_aileron": ((1, 2), (3, 4)),  # left, right (inboard) aileron: the model's one lateral control
+        "lam_rudder": ((1, 3), (2, 4)),  # upper, lower rudder
+    }
 
     def __init__(self, data: dict[str, Any] | None = None) -> None:
         d = data if data is not None else load_data()
@@ -387,9 +412,11 @@ class B747(Aircraft):
 
         S = _Cfg()
         lam_ei, lam_eo, lam_a, lam_r = p[0], p[1], p[2], p[3]
+        d_lift, d_drag, d_roll, d_yaw, stab = self.plant_only(p)
         de, da, dr = u[1], u[2], u[3]
         gear, sb = u[5], u[6]
         de_eff = (self.ei_share * lam_ei + (1 - self.ei_share) * lam_eo) * de  # eq. 2.48 per elevator pair
+        de_eff = de_eff + self.STABILIZER_PER_ELEVATOR * stab  # stabilizer off its trim setting (assumption above)
         qh = q_ * self.c / (2 * Vt)
         ps = (ca.cos(al) * p_ + ca.sin(al) * r_) * self.b / (2 * Vt)  # stability-axis rates
         rs = (-ca.sin(al) * p_ + ca.cos(al) * r_) * self.b / (2 * Vt)
@@ -402,7 +429,17 @@ class B747(Aircraft):
         Cm = S["Cm0"](M) + S["Cm_a"](M) * sh.moment(al) + S["Cm_q"](M) * qh + S["Cm_de"](M) * de_eff  # eq. 2.43
         Cn = (S["Cn_b"](M) * be + S["Cn_p"](M) * ps + S["Cn_r"](M) * rs + S["Cn_da"](M) * lam_a * da
               + S["Cn_dr"](M) * lam_r * dr)  # eq. 2.44
+        # damaged-wing increments (issue 14; sizes are the scenario's, b747_failures.wing_damage)
+        CL, CD, Cl, Cn = CL + d_lift, CD + d_drag, Cl + d_roll, Cn + d_yaw
         return {"CL": CL, "CD": CD, "CY": CY, "Cl": Cl, "Cm": Cm, "Cn": Cn, "M": M}
+
+    def plant_only(self, p: Any) -> list[Any]:
+        """d_lift, d_drag, d_roll, d_yaw, stabilizer from p; zeros when p holds only the estimated nine (the
+        controller's design models), so those models are the same expressions as before."""
+        n = p.numel() if hasattr(p, "numel") else len(p)
+        if n == len(self.ESTIMATED_PARAMS):
+            return [0.0] * len(self.PLANT_ONLY_PARAMS)
+        return [p[len(self.ESTIMATED_PARAMS) + k] for k in range(len(self.PLANT_ONLY_PARAMS))]
 
     def engine_thrust(self, x: Any, u: Any, p: Any) -> list[Any]:
         """Thrust of each engine [N]: T_i = k_i throttle T_SL (rho/rho0)^n (data.json engines)."""

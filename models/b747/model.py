@@ -26,7 +26,9 @@ from .aircraft import make_aircraft
 
 DEG = np.pi / 180.0
 AC = make_aircraft()
-PARAMS = AC.param_names  # damage parameters of the plant (Λ per surface, thrust per engine, aero scale)
+# damage parameters the controller's design models take and estimate (Λ per surface, thrust per engine, aero scale);
+# the plant's wing-damage increments and stabilizer (issue 14) are not among them: the controller is never told those
+PARAMS = AC.ESTIMATED_PARAMS
 CONFIG = ("flaps", "gear", "speedbrake")  # configuration inputs of the plant (flap setting deg, gear, speedbrake)
 
 # Envelope of the design points (healthy and damaged: Λ down to the seed's 50 % elevator, 20 % aileron/rudder).

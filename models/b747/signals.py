@@ -33,6 +33,11 @@ _CFG = {"flaps": "trailing-edge flap setting (0 clean .. 30 landing; CR-2144 FC2
         "gear": "landing gear position (0 up .. 1 down)",
         "speedbrake": "speedbrake (flight spoilers) position (0 stowed .. 1 flight detent)"}
 
+_WING = [("d_lift", "Delta CL added to the lift coefficient (eq. 2.39)", "- = lift lost"),
+         ("d_drag", "Delta CD added to the drag coefficient (eq. 2.40)", "+ = more drag"),
+         ("d_roll", "Delta Cl added to the rolling-moment coefficient (eq. 2.42)", "+ = right wing down"),
+         ("d_yaw", "Delta Cn added to the yawing-moment coefficient (eq. 2.44)", "+ = nose right")]
+
 SIGNALS = Declarations(
     controller_inputs=[
         *measured_states(),
@@ -106,5 +111,10 @@ SIGNALS = Declarations(
         *[inp(s, "rad", _SURF[s][0], _SURF[s][1]) for s in ("elevator", "aileron", "rudder")],
         *[inp(c, u, _CFG[c]) for c, u in (("flaps", "deg"), ("gear", "1"), ("speedbrake", "1"))],
     ],
-    plant_params=[par(k, "1", v, "1 = healthy", default=1.0, group="damage") for k, v in _EST.items()],
+    plant_params=[*[par(k, "1", v, "1 = healthy", default=1.0, group="damage") for k, v in _EST.items()],
+                  *[par(k, "1", f"damaged-wing increment {v} (stability axes; the controller is not told it)",
+                        s, default=0.0, group="damage (plant only)") for k, v, s in _WING],
+                  par("stabilizer", "rad", "horizontal stabilizer deflection from its trim setting (acts as "
+                      "STABILIZER_PER_ELEVATOR x elevator, aircraft.py; the controller is not told it)",
+                      "+ = as elevator +: nose-down pitching moment", default=0.0, group="damage (plant only)")],
 )

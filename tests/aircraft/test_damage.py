@@ -23,7 +23,7 @@ def test_effectiveness_scales_control_moment(b747, b747_trim):
     x, u = b747_trim.x, b747_trim.u.copy()
     d = Damage.parse("elevator=0.5@5, aileron=0.8@5", b747)
     p_before, p_after = d.params(4.9, b747), d.params(5.0, b747)
-    assert np.all(p_before == 1.0)
+    assert np.array_equal(p_before, b747.param_defaults)  # healthy before the onset (Lambda 1, increments 0)
     du = np.zeros(u.size)  # throttle, elevator, aileron, rudder, flaps, gear, speedbrake
     du[1] = 2 * DEG
     dM = [_fm(b747, x, u + du, p)[1][1] - _fm(b747, x, u, p)[1][1] for p in (p_before, p_after)]
