@@ -142,6 +142,68 @@ def _hold(m: dict) -> tuple[bool | None, str]:
                         ("elevator_max_dev_from_settled_last_20s_deg", "<=", 1.0, ".3f")])
 
 
+# ---------------------------------------------------------------- B747 benchmark failures (issue 14)
+FAILURE_LANDING = ("a landing: touchdown 150-900 m past the threshold, sink <= 2 m/s, lateral <= 10 m, bank <= 5 deg "
+                   "at touchdown, no working surface at a stop for more than 5 s (scenarios/b747_failures.py)")
+
+
+def _failure_landing(m: dict, v: str) -> tuple[bool | None, str]:
+    """The failure scenarios' landing criterion on variant v's metrics (prefix v_ when both variants flew)."""
+    pre = f"{v}_" if f"{v}_landed" in m else ""
+    if not pre and m.get("informed", v == "informed") != (v == "informed"):
+        return None, f"the run has no {v} variant"
+    g = {k[len(pre):]: x for k, x in m.items() if k.startswith(pre)} if pre else m
+    ok, nums = all_hold(g, [("touchdown_past_threshold_m", ">=", 150.0, ".0f"),
+                            ("touchdown_past_threshold_m", "<=", 900.0, ".0f"),
+                            ("touchdown_sink_rate_mps", "<=", 2.0, ".2f"),
+                            ("working_surface_position_saturated_s", "<=", 5.0, ".1f")])
+    lat, bank = abs(g["touchdown_lateral_offset_m"]), abs(g["touchdown_bank_deg"])
+    ok = ok and bool(g["landed"]) and lat <= 10.0 and bank <= 5.0
+    return ok, (nums + f"; lateral {lat:.1f} m (<= 10), bank {bank:.1f} deg (<= 5), max bank after the failure "
+                f"{g['max_abs_bank_after_onset_deg']:.1f} deg, lowest airspeed {g['min_airspeed_after_onset_mps']:.1f}"
+                f" m/s; surfaces at a stop: elevator {g['elevator_position_saturated_s']:.0f} s, aileron "
+                f"{g['aileron_position_saturated_s']:.0f} s, rudder {g['rudder_position_saturated_s']:.0f} s")
+
+
+def _margin(m: dict, which: str) -> str:
+    pre = next((p for p in ("passive_", "informed_", "") if f"{p}{which}trim_feasible" in m), "")
+    if not m.get(f"{pre}{which}trim_feasible"):
+        return f"no {which.rstrip('_')} trim within the stops ({m.get(f'{pre}{which}trim_note', '')})"
+    return (f"{which.rstrip('_')} trim needs {100 * m[f'{pre}{which}trim_aileron_frac']:.0f} % of the aileron's and "
+            f"{100 * m[f'{pre}{which}trim_rudder_frac']:.0f} % of the rudder's travel")
+
+
+for _v in ("passive", "informed"):
+    claim("b747-engine-separation", f"{_v}: {FAILURE_LANDING}",
+          if_not="the roll authority left (half the aileron, Cl_da 0.013/rad; spoilers not modelled) against the "
+                 "two-engine yaw trimmed by rudder and the wing's rolling moment: see the trim-margin claim")(
+        lambda m, v=_v: _failure_landing(m, v))
+
+
+@claim("b747-engine-separation", "the controllability margin at the damaged configuration: the level trim at 2000 m "
+       "and 140 m/s after the separation needs at least 70 % of the aileron's travel or does not exist (the "
+       "boundary of what the SDRE can fly: an aileron at its stop leaves no roll authority for the loops)")
+def _elal_margin(m: dict) -> tuple[bool | None, str]:
+    pre = next((p for p in ("passive_", "informed_", "") if f"{p}level_trim_feasible" in m), "")
+    feas = bool(m[f"{pre}level_trim_feasible"])
+    frac = m[f"{pre}level_trim_aileron_frac"]
+    ok = (not feas) or frac >= 0.7
+    return ok, f"{_margin(m, 'level_')}; {_margin(m, 'final_')} (flaps 30, 82 m/s, -3 deg)"
+
+
+for _v in ("passive", "informed"):
+    claim("b747-rudder-hardover", f"{_v}: {FAILURE_LANDING}",
+          if_not="the jammed rudder's yawing moment is held by sideslip and its roll by the aileron: see the "
+                 "final-approach trim margin in the numbers of the passive claim's metrics")(
+        lambda m, v=_v: _failure_landing(m, v))
+claim("b747-elevator-jam", f"passive: {FAILURE_LANDING}",
+      if_not="with the elevators jammed, pitch answers only to thrust (line below the CG) and configuration: the "
+             "flare cannot be flown")(lambda m: _failure_landing(m, "passive"))
+claim("b747-stabilizer-runaway", f"passive: {FAILURE_LANDING}",
+      if_not="the elevator must hold twice the stabilizer's runaway (STABILIZER_PER_ELEVATOR): see "
+             "elevator_needed_against_stabilizer_deg")(lambda m: _failure_landing(m, "passive"))
+
+
 # ---------------------------------------------------------------- reporting
 def _rel(path: Path, base: Path) -> str:
     try:
