@@ -47,7 +47,10 @@ def test_b747_estimates_trims_and_throttle_are_declared_as_the_code_uses_them():
     m = load_model("b747")
     ins = {s.name: s for s in m.interface.inputs}
     for k, v in zip(m.plant.param_names, m.plant.param_defaults):
-        assert ins[f"est_{k}"].default == v == 1.0 and ins[f"est_{k}"].kind == "parameter"
+        if k in m.plant.ESTIMATED_PARAMS:
+            assert ins[f"est_{k}"].default == v == 1.0 and ins[f"est_{k}"].kind == "parameter"
+        else:  # issue 14's plant-only damage (wing increments, stabilizer): healthy at 0, never told to the controller
+            assert v == 0.0 and f"est_{k}" not in ins
     for t in ("throttle_trim", "alpha_trim", "elevator_trim", "aileron_trim", "rudder_trim"):
         assert ins[t].required  # a zero operating point is not a safe default
     assert "engine law" in ins["throttle_trim"].meaning and "engine law" in m.interface.outputs[0].meaning
