@@ -196,6 +196,20 @@ for _v in ("passive", "informed"):
           if_not="the jammed rudder's yawing moment is held by sideslip and its roll by the aileron: see the "
                  "final-approach trim margin in the numbers of the passive claim's metrics")(
         lambda m, v=_v: _failure_landing(m, v))
+
+
+@claim("b747-rudder-hardover", "the roll margin the jam leaves: with the rudder jammed, steady straight flight on the "
+       "final approach (flaps 30, 71.6 m/s) needs at most 70 % of the aileron's travel (jam_lateral_margin: "
+       "Cl = Cn = 0 in sideslip and aileron)",
+       if_not="beyond about 7.7 deg of jam the moments cannot be trimmed at all (the aileron share passes 100 %): "
+              "the boundary of what any controller can land with this model's roll authority")
+def _rudder_margin(m: dict) -> tuple[bool | None, str]:
+    pre = next((p for p in ("passive_", "informed_", "") if f"{p}final_jam_aileron_frac" in m), "")
+    ok, nums = all_hold({k[len(pre):]: v for k, v in m.items() if k.startswith(pre)},
+                        [("final_jam_aileron_frac", "<=", 0.7, ".2f"), ("onset_jam_aileron_frac", "<=", 0.7, ".2f")])
+    return ok, nums + f"; sideslip {m[pre + 'final_jam_beta_deg']:.1f} deg on the final"
+
+
 claim("b747-elevator-jam", f"passive: {FAILURE_LANDING}",
       if_not="with the elevators jammed, pitch answers only to thrust (line below the CG) and configuration: the "
              "flare cannot be flown")(lambda m: _failure_landing(m, "passive"))

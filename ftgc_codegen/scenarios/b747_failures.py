@@ -90,6 +90,34 @@ def trim_margins(damage: str, h: float, V: float, gamma_deg: float, flaps: float
     return out
 
 
+def jam_lateral_margin(jam_rad: float, h: float, V: float, gamma_deg: float, flaps: float, gear: float,
+                       prefix: str) -> dict[str, float]:
+    """The steady straight flight with the rudder jammed at jam_rad: the sideslip and aileron that zero the rolling
+    and yawing moments (eq. 2.42, 2.44: Cl = Cn = 0, rates zero; the side force is left to the bank angle), at the
+    healthy trim's alpha of that condition; Newton on the model's own coefficients (linear in beta and the aileron,
+    so one step is exact, the second checks). The aileron share of its travel is the roll margin used."""
+    from ..aircraft.trim import trim
+
+    ac, _ = b747_trim()
+    tr = trim(ac, h, V, gamma=math.radians(gamma_deg), controls=ac.trim_controls(flaps=flaps, gear=gear))
+    x, u, p = np.array(tr.x, float), np.array(tr.u, float), np.array(ac.param_defaults, float)
+    u[3] = jam_rad
+
+    def lat(z: np.ndarray) -> np.ndarray:
+        xx, uu = x.copy(), u.copy()
+        xx[2], uu[2] = z
+        c = ac.aero_coefficients(xx, uu, p)
+        return np.array([float(c["Cl"]), float(c["Cn"])])
+
+    z = np.zeros(2)
+    for _ in range(2):
+        J = np.column_stack([(lat(z + e) - lat(z - e)) / 2e-4 for e in np.eye(2) * 1e-4])
+        z = z - np.linalg.solve(J, lat(z))
+    lim = max(abs(ac.inputs[2].lo), abs(ac.inputs[2].hi))
+    return {f"{prefix}jam_beta_deg": math.degrees(z[0]), f"{prefix}jam_aileron_deg": math.degrees(z[1]),
+            f"{prefix}jam_aileron_frac": abs(z[1]) / lim}
+
+
 class FailureSchedule(LandingSchedule):
     """b747_landing's crew schedule (flaps by placard, gear, speedbrake, operating point) from wherever the
     approach starts: the speed target runs from v_start at h_start down to v_app at H_APP_M; the informed
@@ -238,15 +266,17 @@ def _approach_failure(damage: str, onset: float, duration_s: float, disturbances
     return s, m
 
 
-def _rudder_hardover(duration_s: float = 900.0, jam_deg: float = 10.0, onset_s: float = 250.0,
+def _rudder_hardover(duration_s: float = 900.0, jam_deg: float = 5.0, onset_s: float = 250.0,
                      rate_dps: float = 50.0, variant: str = "both", disturbances: Any = None) -> SimResult:
     """Rudder runaway to jam_deg (trailing edge left, nose left) at rate_dps during the approach, from onset_s (the
     default 250 s: flaps 25, about 1400 m, 90 m/s), then the landing."""
     dmg = f"rudder=runaway:{jam_deg:g}deg:{rate_dps:g}dps@{onset_s:g}"
     runs = {v: _approach_failure(dmg, onset_s, duration_s, disturbances, v == "informed", ("rudder",))
             for v in _variants(variant)}
+    margins = {**jam_lateral_margin(jam_deg * DEG, 300.0, 71.6, LANDING_GAMMA_DEG, 30.0, 1.0, "final_"),
+               **jam_lateral_margin(jam_deg * DEG, 1400.0, 90.0, LANDING_GAMMA_DEG, 25.0, 1.0, "onset_")}
     for _, m in runs.values():
-        m.update(trim_margins(dmg, 300.0, 71.6, LANDING_GAMMA_DEG, 30.0, 1.0, "final_"))
+        m.update(margins)
     return _combine(runs, _figs("B747 rudder hard-over"), _VARIANT_SERIES)
 
 

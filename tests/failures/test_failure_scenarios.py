@@ -1,0 +1,69 @@
+"""Short smoke runs of the four failure scenarios (registered, CLI-runnable): each failure shows its physical
+signature in the closed loop within seconds of its onset. The full flights to a landing are the campaigns' and
+the report's (slow)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ftgc_codegen.scenarios import get_scenario
+
+
+def _at(res, t):
+    return int(np.searchsorted(res.series["t_s"], t))
+
+
+def test_registered_with_accepts():
+    for name, acc in (("b747-engine-separation", "wing_dcl"), ("b747-rudder-hardover", "jam_deg"),
+                      ("b747-elevator-jam", "jam_deg"), ("b747-stabilizer-runaway", "runaway_deg")):
+        s = get_scenario(name)
+        assert acc in s.accepts and "disturbances" in s.accepts
+
+
+def test_engine_separation_rudder_answers_the_yaw():
+    """Engines 3, 4 out at 40 s: the live left engines yaw the nose right, the loops answer with + rudder (trailing
+    edge left, nose left) and - aileron against the right-wing damage's roll and the rudder's."""
+    res = get_scenario("b747-engine-separation").run(duration_s=60.0, variant="passive")
+    s = res.series
+    before, after = slice(_at(res, 30.0), _at(res, 40.0)), slice(_at(res, 50.0), _at(res, 60.0))
+    assert np.mean(s["rudder_deg"][after]) - np.mean(s["rudder_deg"][before]) > 2.0
+    assert np.mean(s["aileron_deg"][after]) < np.mean(s["aileron_deg"][before]) - 5.0
+    assert res.metrics["level_trim_feasible"] in (True, False)
+    assert "passive_landed" not in res.metrics  # one variant: unprefixed metrics
+
+
+def test_rudder_hardover_sideslip():
+    """A 5 deg runaway at 10 s: the rudder reaches 5 deg at its 50 deg/s rate and stays; the sideslip it holds is
+    positive (nose left of the wind), about jam_lateral_margin's 2.5-2.8 deg."""
+    res = get_scenario("b747-rudder-hardover").run(duration_s=40.0, onset_s=10.0, variant="passive")
+    s = res.series
+    assert s["rudder_deg"][_at(res, 10.2):] == pytest.approx(5.0, abs=1e-9)
+    beta_end = float(np.mean(s["beta_deg"][_at(res, 35.0):]))
+    assert 1.0 < beta_end < 4.5
+    assert 0.5 < res.metrics["onset_jam_aileron_frac"] < 0.8
+
+
+def test_stabilizer_runaway_elevator_opposes():
+    """+2 deg of stabilizer (nose down) at 0.5 deg/s from 5 s: the elevator moves trailing edge up by about
+    STABILIZER_PER_ELEVATOR x 2 = 4 deg to hold the pitch (against the same flight with a 0 deg runaway: the
+    approach decelerates from ~40 s, which moves the elevator too)."""
+    sc = get_scenario("b747-stabilizer-runaway")
+    res, ref = (sc.run(duration_s=40.0, onset_s=5.0, runaway_deg=a) for a in (2.0, 0.0))
+    k = _at(res, 35.0)
+    d = float(np.mean(res.series["elevator_deg"][k:]) - np.mean(ref.series["elevator_deg"][k:]))
+    assert -4.5 < d < -3.5
+    assert res.metrics["elevator_needed_against_stabilizer_deg"] == pytest.approx(-4.0)
+
+
+def test_elevator_jam_holds():
+    res = get_scenario("b747-elevator-jam").run(duration_s=20.0, onset_s=5.0, jam_deg=1.0)
+    e = res.series["elevator_deg"][_at(res, 5.05):]
+    assert e == pytest.approx(1.0, abs=1e-9)
+
+
+def test_variant_errors():
+    from ftgc_codegen.errors import FtgcError
+
+    with pytest.raises(FtgcError, match="variant"):
+        get_scenario("b747-elevator-jam").run(duration_s=1.0, variant="clairvoyant")
