@@ -7,9 +7,11 @@ Each scenario flies the generated SDRE against the generated plant twice:
 - passive: the controller is told nothing (est_* = 1), as in the seed;
 - informed: from the failure's onset the controller's damage estimates (est_*) carry what the failure does to the
   parameters it has estimates of (engines out, the hydraulic groups' Lambda; a surface that no longer answers gets
-  Lambda = EST_STUCK_LAMBDA), and the crew's operating point (the trim given to the loops) is trimmed with those
-  estimates. A perfect, instant diagnosis: the upper bound of what knowing the damage buys. The controller has no
-  estimate of the wing's aerodynamic increments or of the stabilizer (plant-only parameters, aircraft.py).
+  Lambda = EST_STUCK_LAMBDA); in the engine separation the crew's operating point (the trim given to the loops)
+  is also trimmed with those estimates (a jammed surface's trim needs no estimate: the estimates carry no moment).
+  A perfect, instant diagnosis: the upper bound of what knowing the damage buys. The controller has no estimate of
+  the wing's aerodynamic increments or of the stabilizer (plant-only parameters, aircraft.py), and no input for
+  the sideslip to fly: its outer loop holds beta_cmd = 0 (model.py), which a jammed rudder makes unreachable.
 
 ``variant`` chooses: 'both' (default; metrics prefixed passive_ / informed_), 'passive' or 'informed' (metrics
 unprefixed: what a campaign sweeps). The landing metrics are b747_landing's (touchdown zone 150-900 m past the
