@@ -172,6 +172,17 @@ def _surface_saturation(m: dict, failed: tuple[str, ...]) -> dict[str, float]:
             "working_surface_position_saturated_s": max(float(m[f"{s}_position_saturated_s"]) for s in work)}
 
 
+def _after_onset(s: dict, onset: float) -> dict[str, float]:
+    """Largest bank and sideslip and lowest airspeed from the onset on (NaN when the run ends before it)."""
+    after = s["t_s"] >= onset
+    if not after.any():
+        return {k: float("nan") for k in ("max_abs_bank_after_onset_deg", "max_abs_beta_after_onset_deg",
+                                          "min_airspeed_after_onset_mps")}
+    return {"max_abs_bank_after_onset_deg": float(np.abs(s["phi_deg"][after]).max()),
+            "max_abs_beta_after_onset_deg": float(np.abs(s["beta_deg"][after]).max()),
+            "min_airspeed_after_onset_mps": float(s["Vt_mps"][after].min())}
+
+
 def _pad(v: np.ndarray, n: int) -> np.ndarray:
     out = np.full(n, np.nan)
     out[: min(n, v.size)] = v[:n]
@@ -261,10 +272,7 @@ def _approach_failure(damage: str, onset: float, duration_s: float, disturbances
     m.update(_common_metrics(r, s, LANDING, 60.0))
     m["configuration_events"] = "; ".join(f"{e} at {t:.0f} s" for t, e in sched.events)
     m.update(_surface_saturation(m, stuck))
-    after = s["t_s"] >= onset
-    m["max_abs_bank_after_onset_deg"] = float(np.abs(s["phi_deg"][after]).max()) if after.any() else float("nan")
-    m["max_abs_beta_after_onset_deg"] = float(np.abs(s["beta_deg"][after]).max()) if after.any() else float("nan")
-    m["min_airspeed_after_onset_mps"] = float(s["Vt_mps"][after].min()) if after.any() else float("nan")
+    m.update(_after_onset(s, onset))
     return s, m
 
 
@@ -407,10 +415,7 @@ def _elal_flight(damage: str, duration_s: float, disturbances: Any, informed: bo
         m["configuration_events"] = "; ".join(f"{e} at {t:.0f} s" for t, e in st["sched"].events)
         m["estimated_trim_failures"] = st["sched"].trim_failures
     m.update(_surface_saturation(m, ()))
-    after = s["t_s"] >= ELAL_FAIL_S
-    m["max_abs_bank_after_onset_deg"] = float(np.abs(s["phi_deg"][after]).max())
-    m["max_abs_beta_after_onset_deg"] = float(np.abs(s["beta_deg"][after]).max())
-    m["min_airspeed_after_onset_mps"] = float(s["Vt_mps"][after].min())
+    m.update(_after_onset(s, ELAL_FAIL_S))
     return s, m
 
 
