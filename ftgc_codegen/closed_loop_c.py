@@ -12,7 +12,8 @@ changes every row (a crew schedule) runs blocks of one row. ``stop`` is checked 
 block is re-run up to the stop row, so the controller and the plant end as the Python loop leaves them.
 
 Not stepped in C (the Python loop runs): plants other than AircraftPlant, controllers other than a generated one,
-an active sensor or actuator model, an environment with wind (its turbulence has Python state advanced per step).
+an active sensor or actuator model, an environment with wind (its turbulence has Python state advanced per step),
+a runaway in the damage (ftgc_codegen.aircraft.damage: a ramp the C loop does not model).
 """
 
 from __future__ import annotations
@@ -96,6 +97,8 @@ def unsupported(controller: Any, plant: Any, sensors: Any, actuators: Any, aircr
         return "a sensor model is active"
     if actuators is not None and getattr(actuators, "active", True):
         return "an actuator model is active"
+    if any(it.kind == "runaway" for it in plant.damage.items):
+        return "the damage has a runaway (a surface or parameter moving at a rate, stepped in Python)"
     env = plant.environment
     if env is not None and (not hasattr(env, "_has_wind") or env._has_wind):
         return "the plant's environment has wind (stepped in Python)"

@@ -70,7 +70,7 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "f929f951ebc51c3795ea3917a9dcfedb4efc30892786bbfca36c446e2957eab1";
+    return "707dfffac4e6bac15087bbaa57ef0a7bf9549c0870104f6ce837fcbd685da988";
 }
 
 const char *b747_plant_describe(int *counts)

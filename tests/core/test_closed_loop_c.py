@@ -93,6 +93,29 @@ def test_stuck_hard_over_and_no_stop_bitwise(b747):
     assert_same_end(objs)
 
 
+def test_asymmetric_damage_bitwise_and_runaways_in_python(b747):
+    """Hydraulic losses, wing-damage increments and engines by number are p(t) steps: stepped in C, bit for bit. A
+    runaway ramps a surface or a parameter between onsets, which the C loop does not model: Python, and stepping="c"
+    says why instead of flying it wrong."""
+    ac, tr, inputs = b747
+    kw = dict(x0=np.array(tr.x), u0=np.array(tr.u), inputs=inputs)
+    py, c, objs = twice(kw, dict, 8.0, aircraft=ac,
+                        damage="engine3=out@1, engine4=out@1, hyd3=out@2, hyd4=out@2, d_lift=-0.04@2, d_roll=0.01@2")
+    assert c.stepping == "c"
+    assert_same(py, c)
+    assert_same_end(objs)
+    for dmg in ("rudder=runaway:max@1", "stabilizer=runaway:2deg:0.5dps@1"):
+        f = fly(load_controller("b747"), AircraftPlant("b747", aircraft=ac, damage=dmg), 3.0, **kw)
+        assert f.stepping == "python", dmg
+        with pytest.raises(FtgcError, match="cannot be stepped in C: the damage has a runaway"):
+            fly(load_controller("b747"), AircraftPlant("b747", aircraft=ac, damage=dmg), 1.0, stepping="c", **kw)
+    i = ac.input_names.index("rudder")
+    f = fly(load_controller("b747"), AircraftPlant("b747", aircraft=ac, damage="rudder=runaway:max@1"), 6.0, **kw)
+    rud = f.u[:, i]
+    assert rud[f.t < 1.0].max() < 0.5 * ac.inputs[i].hi  # it runs away only from the onset
+    assert abs(rud[-1] - ac.inputs[i].hi) < 1e-12  # and ends at the stop
+
+
 def test_callbacks_that_change_are_rolled_back_exactly(b747):
     """A doublet schedule, a configuration event and two state jumps: each changes a few times, so the C blocks are
     rolled back and re-run at the change; a callback keeping its own state (counting its calls) sees each row once,
