@@ -29,7 +29,7 @@ extern "C" {
 #define B747_N_TEL 32
 #define B747_N_STAGES 4
 #define B747_N_TEL_LOOP 8
-#define B747_SOURCE_HASH "f929f951ebc51c3795ea3917a9dcfedb4efc30892786bbfca36c446e2957eab1"
+#define B747_SOURCE_HASH "707dfffac4e6bac15087bbaa57ef0a7bf9549c0870104f6ce837fcbd685da988"
 
 /* loop "speed": augmented state [int_Vt, Vt, throttle], inputs [throttle] */
 typedef struct {
@@ -114,7 +114,7 @@ int b747_set_dyn(b747_ws *ws, const double *z);
 
 /* Self-description for the loader: the hash of manifest.json's "layout" this controller was generated with, and
  * its counts (fills B747_N_DESCRIBE ints: inputs, outputs, telemetry, controller states, loops). */
-#define B747_LAYOUT_HASH "8125e3795f1856336a81f85cae7f2b76ffa2ce9ed7d96a29cf55280ba99955cd"
+#define B747_LAYOUT_HASH "8c2942ed1b684644c3e0548f4a5d61cf6a28d03d7b2fcdc6da28165f4aa18788"
 #define B747_N_DESCRIBE 5
 const char *b747_describe(int *counts);
 
