@@ -6,6 +6,7 @@ import json
 import os
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -55,7 +56,9 @@ def test_scenario_writes_timeseries_plots_and_metrics(name, tmp_path, capsys):
         pytest.skip(_gtm_data_missing())
     duration = SHORT.get(name, 5.0)
     doc = _sim_here(name, tmp_path, capsys, "--duration", str(duration))
-    res = SCENARIOS[name].run(duration_s=duration)
+    with warnings.catch_warnings(), np.errstate(all="ignore"):  # as the CLI: short runs leave NaN windows
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = SCENARIOS[name].run(duration_s=duration)
     with open(tmp_path / "timeseries.csv", newline="") as fh:
         rows = list(csv.reader(fh))
     assert rows[0] == list(res.series)
