@@ -273,8 +273,11 @@ def _system_rows(repeat: int) -> list[tuple]:
         t_noop.append(time.perf_counter() - t0)
     rows.append(("build", 0, 0, "no-op rebuild [s]", *stats(t_noop), "process start + hashing"))
     # the B747 controller step (guidance + four SDRE loops) per call from Python, in closed loop
-    from .scenarios.b747 import fly
-    from .scenarios.b747_landing import APPROACH, APPROACH_DAMAGE, _approach
+    from .registry import model_module
+
+    b7 = model_module("b747", "scenarios.flights")  # the B747's own scenario code, found by name
+    landing = model_module("b747", "scenarios.landing")
+    fly, APPROACH, APPROACH_DAMAGE, _approach = b7.fly, landing.APPROACH, landing.APPROACH_DAMAGE, landing._approach
 
     build("b747")
     times: list[float] = []
@@ -288,8 +291,6 @@ def _system_rows(repeat: int) -> list[tuple]:
         st = orig()
         times.append((time.perf_counter() - t0) * 1e6)
         return st
-
-    import ftgc_codegen.scenarios.b747 as b7
 
     real_load = b7.load_controller
     b7.load_controller = lambda name: _Timed(ctrl, timed)

@@ -13,7 +13,7 @@ from pathlib import Path
 from . import paths
 from .errors import FtgcError, StaleGenerated
 from .manifest import input_hash, read_manifest, verify_files
-from .registry import load_model
+from .registry import load_model, tree_of
 
 
 @dataclass
@@ -25,7 +25,7 @@ class BuildResult:
 
 
 def generated_dir(model: str) -> Path:
-    return paths.GENERATED / model
+    return tree_of(model).generated / model
 
 
 def is_up_to_date(model: str) -> bool:
@@ -69,7 +69,7 @@ def diff_generated(model: str) -> list[str]:
 
 def library_path(model: str, doc: dict | None = None) -> Path:
     doc = doc or read_manifest(generated_dir(model))
-    return paths.BUILD / model / f"lib{model}-{doc['c_sources_hash'][:16]}.so"
+    return tree_of(model).build / model / f"lib{model}-{doc['c_sources_hash'][:16]}.so"
 
 
 def include_flags(folder: Path, doc: dict) -> list[str]:
@@ -129,12 +129,12 @@ def check_generated(model: str) -> None:
     from .interface import docs_page, render_markdown
 
     page = docs_page(model)
-    if not page.exists() or page.read_text() != render_markdown(load_model(model).interface):
-        diffs.append(f"{page.relative_to(paths.ROOT)} differs from models/{model}/signals.py")
+    if page is not None and (not page.exists() or page.read_text() != render_markdown(load_model(model).interface)):
+        diffs.append(f"{page.relative_to(tree_of(model).root)} is not what models/{model}/signals.py declares")
     if diffs:
         raise StaleGenerated(f"{diffs[0]}" + (f" (and {len(diffs) - 1} more)" if len(diffs) > 1 else "")
                              + f"; run `ftgc-gen build {model}` and commit generated/{model}")
 
 
 def clean(model: str) -> None:
-    shutil.rmtree(paths.BUILD / model, ignore_errors=True)
+    shutil.rmtree(tree_of(model).build / model, ignore_errors=True)

@@ -10,6 +10,7 @@ import argparse
 import importlib
 import os
 import sys
+from pathlib import Path
 
 from .errors import FtgcError
 
@@ -21,6 +22,10 @@ def _parser() -> argparse.ArgumentParser:
         prog="ftgc-gen",
         description="Check, generate and fly SDRE guidance and control laws for damaged aircraft.",
     )
+    parser.add_argument("--models", dest="models_dir", metavar="DIR", type=Path, default=None,
+                        help="a folder of your own models (DIR/<name>/model.py), beside the shipped ones; generated "
+                             "code goes to generated/ and libraries to build/ beside DIR (default: the folder a "
+                             "project file ftgc.toml in this folder or above names, else shipped models only)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in COMMANDS:
@@ -40,6 +45,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     try:
+        from .registry import project_models, use_models
+
+        use_models(args.models_dir if args.models_dir is not None else project_models())
         return int(args._run(args) or 0)
     except FtgcError as exc:
         print(f"ftgc-gen {args.command}: error: {exc}", file=sys.stderr)

@@ -289,7 +289,9 @@ def generate(model: Model, folder: Path) -> list[Path]:
     layout["c_sources"] = sources
     layout["include_dirs"] = [paths.C_SOURCES.relative_to(paths.ROOT).as_posix()] if shared else []
     # relative to generated/<model> where it is committed (not to ``folder``, which may be a temporary check folder)
-    inc = [os.path.relpath(paths.ROOT / d, paths.GENERATED / model.name) for d in layout["include_dirs"]]
+    from .registry import tree_of
+
+    inc = [os.path.relpath(paths.ROOT / d, tree_of(model.name).generated / model.name) for d in layout["include_dirs"]]
     render("Makefile.j2", "Makefile", sources=sources, include_dirs=inc)
     if has_ctrl:
         render("wrapper.py.j2", f"{model.name}.py")

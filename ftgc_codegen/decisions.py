@@ -14,7 +14,6 @@ import math
 from collections.abc import Mapping
 from pathlib import Path
 
-from . import paths
 from .errors import ModelDefinitionError
 from .loop import Blend, Loop
 
@@ -23,7 +22,9 @@ SUM_TOL = 1e-12  # the weights of a blend sum to 1 (exactness of the blended fac
 
 
 def blend_path(model: str) -> Path:
-    return paths.MODELS / model / BLEND_FILE
+    from .registry import tree_of
+
+    return tree_of(model).models / model / BLEND_FILE
 
 
 def _how(model: str) -> str:

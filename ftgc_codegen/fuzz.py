@@ -229,11 +229,15 @@ def read_dump(path: Path) -> list[dict]:
 
 # ---------------------------------------------------------------------------------------------- controllers
 def generated_models() -> list[str]:
-    return sorted(p.parent.name for p in paths.GENERATED.glob("*/manifest.json"))
+    from .registry import tree_of, trees
+
+    return sorted(n for t in trees() for n in t.names() if (tree_of(n).generated / n / "manifest.json").is_file())
 
 
 def _model_sources(model: str, folder: Path | None = None) -> tuple[Path, list[Path], dict]:
-    folder = folder or paths.GENERATED / model
+    from .build import generated_dir
+
+    folder = folder or generated_dir(model)
     doc = json.loads((folder / "manifest.json").read_text())
     return folder, [folder / s for s in doc["layout"]["c_sources"]], doc
 

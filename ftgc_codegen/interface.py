@@ -386,15 +386,19 @@ def render_markdown(itf: Interface) -> str:
     return "\n".join(L).rstrip() + "\n"
 
 
-def docs_page(model: str) -> Path:
-    """Where the person-readable page of a model's interface lives (docs/interfaces/MODEL.md)."""
-    from . import paths
+def docs_page(model: str) -> Path | None:
+    """Where the person-readable page of a model's interface lives (docs/interfaces/MODEL.md of the checkout or the
+    user's project; None for a shipped model of an installed package, which never writes into itself)."""
+    from .registry import tree_of
 
-    return paths.INTERFACE_DOCS / f"{model}.md"
+    docs = tree_of(model).interface_docs
+    return None if docs is None else docs / f"{model}.md"
 
 
-def write_docs_page(itf: Interface) -> Path:
+def write_docs_page(itf: Interface) -> Path | None:
     path = docs_page(itf.model)
+    if path is None:
+        return None
     path.parent.mkdir(parents=True, exist_ok=True)
     text = render_markdown(itf)
     if not path.exists() or path.read_text() != text:

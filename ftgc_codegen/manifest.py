@@ -43,22 +43,31 @@ def check_casadi() -> None:
 
 
 # ---------------------------------------------------------------------------------------------- imports
+def _roots() -> list[tuple[str, Path]]:
+    """(import name, folder) of the code that is followed: the toolchain (with the shipped models) and a user's
+    models folder."""
+    from .registry import trees
+
+    return [("ftgc_codegen", paths.PACKAGE)] + [(t.package, t.models) for t in trees() if not t.shipped]
+
+
 def _module_file(dotted: str) -> Path | None:
-    """The file of a module of this repository (ftgc_codegen.*, models.*), or None (stdlib, third party)."""
-    parts = dotted.split(".")
-    if not parts[0] or not (paths.ROOT / parts[0]).is_dir():
-        return None
-    base = paths.ROOT.joinpath(*parts)
-    for cand in (base.with_suffix(".py"), base / "__init__.py"):
-        if cand.is_file():
-            return cand
+    """The file of a module of the toolchain or of a models folder, or None (stdlib, third party)."""
+    for pkg, folder in _roots():
+        if dotted == pkg or dotted.startswith(pkg + "."):
+            base = folder.joinpath(*dotted[len(pkg):].split(".")[1:])
+            for cand in (base.with_suffix(".py") if base != folder else None, base / "__init__.py"):
+                if cand is not None and cand.is_file():
+                    return cand
     return None
 
 
 def _package_of(path: Path) -> list[str]:
-    rel = path.relative_to(paths.ROOT).with_suffix("")
-    parts = list(rel.parts)
-    return parts[:-1]  # for a/b/c.py: a.b; for a/b/__init__.py: a.b as well
+    """The dotted package of a file (for a/b/c.py: a.b; for a/b/__init__.py: a.b as well)."""
+    for pkg, folder in _roots():
+        if folder in path.parents:
+            return pkg.split(".") + list(path.relative_to(folder).parts[:-1])
+    return []
 
 
 _parsed: dict[tuple[Path, int, int], list[Path]] = {}
@@ -116,18 +125,32 @@ def imported_files(start: list[Path]) -> list[Path]:
 
 def input_files(model: str) -> list[Path]:
     """Every file the generated code of ``model`` is made from (see the module docstring)."""
-    mdir = paths.MODELS / model
-    modules = imported_files([mdir / "model.py", paths.ROOT / "ftgc_codegen" / GENERATOR])
+    from .registry import tree_of, trees
+
+    mdir = tree_of(model).models / model
+    modules = imported_files([mdir / "model.py", paths.PACKAGE / GENERATOR])
     data = set()
-    for d in {p.parent for p in modules if paths.MODELS in p.parents}:  # data beside the model code (data.json)
+    model_dirs = [t.models for t in trees()]
+    for d in {p.parent for p in modules if any(m in p.parents for m in model_dirs)}:  # data beside the model code
         data |= {f for f in d.iterdir() if f.is_file() and f.suffix not in _SKIP_DATA}
     other = sorted(paths.TEMPLATES.glob("*.j2")) + sorted(paths.C_SOURCES.glob("*.[ch]"))
     return sorted(set(modules) | data | set(other))
 
 
+def _key(f: Path, model: str) -> str:
+    """A file's name in the manifest: relative to the folder holding the package (ftgc_codegen/...), for a user's
+    model relative to its project folder (models/<name>/...)."""
+    from .registry import tree_of
+
+    for base in (paths.ROOT, tree_of(model).root):
+        if base in f.parents:
+            return f.relative_to(base).as_posix()
+    return f.as_posix()
+
+
 def input_digests(model: str) -> dict[str, str]:
-    """Repository path -> sha256 of every input of the model's generated code."""
-    return {f.relative_to(paths.ROOT).as_posix(): file_sha256(f) for f in input_files(model)}
+    """File key -> sha256 of every input of the model's generated code."""
+    return {_key(f, model): file_sha256(f) for f in input_files(model)}
 
 
 def input_hash(model: str, digests: dict[str, str] | None = None) -> str:

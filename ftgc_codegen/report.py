@@ -158,7 +158,7 @@ def _metrics_table(m: dict) -> list[str]:
     return lines
 
 
-def run_or_reuse(name: str, out: Path, reuse: bool) -> tuple[dict | None, str]:
+def run_or_reuse(name: str, out: Path, reuse: bool, gtm_data: Path | None = None) -> tuple[dict | None, str]:
     from .scenarios import get_scenario
     from .scenarios.base import write_outputs
 
@@ -168,7 +168,8 @@ def run_or_reuse(name: str, out: Path, reuse: bool) -> tuple[dict | None, str]:
         return json.loads(mfile.read_text()), "reused"
     s = get_scenario(name)
     try:
-        res = s.run(duration_s=s.duration_s)
+        data = {"gtm_data": gtm_data} if gtm_data is not None and "gtm_data" in s.accepts else {}
+        res = s.run(duration_s=s.duration_s, **data)
     except FtgcError as exc:  # e.g. NASA's GTM file absent: the report says so and goes on
         return None, f"not run: {exc}"
     write_outputs(s, res, folder, {"duration_s": s.duration_s})
@@ -176,8 +177,10 @@ def run_or_reuse(name: str, out: Path, reuse: bool) -> tuple[dict | None, str]:
 
 
 def write_report(out: Path, reuse: bool = True, names: list[str] | None = None,
-                 progress: Callable[[str], None] | None = None, cross_plant: bool = True) -> Path:
-    from .scenarios import SCENARIOS, scenario_names
+                 progress: Callable[[str], None] | None = None, cross_plant: bool = True,
+                 gtm_data: Path | None = None) -> Path:
+    """``gtm_data``: NASA's GTM tables (the gtm-* scenarios are reported as not run without them)."""
+    from .scenarios import load_all, scenario_names
 
     out.mkdir(parents=True, exist_ok=True)
     names = names or scenario_names()
@@ -188,8 +191,8 @@ def write_report(out: Path, reuse: bool = True, names: list[str] | None = None,
     for name in names:
         if progress:
             progress(name)
-        s = SCENARIOS[name]
-        m, how = run_or_reuse(name, out, reuse)
+        s = load_all()[name]
+        m, how = run_or_reuse(name, out, reuse, gtm_data)
         lines += [f"## {name}", "", s.description + (f" (seed {s.seed_figures})" if s.seed_figures else ""), ""]
         if m is None:
             lines += [f"*{how}*", ""]
@@ -405,9 +408,10 @@ def landing_alpha_explanation(out: Path, cond: str) -> str:
     import math
     import re
 
-    from models.b747.model import path_loop
-
     from .plants.jsbsim import jsbsim_trim
+    from .registry import model_module
+
+    path_loop = model_module("b747").path_loop
 
     folder = out / "cross-plant" / f"b747-landing-{cond}-jsbsim"
     try:

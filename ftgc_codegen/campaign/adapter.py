@@ -1,8 +1,9 @@
 """How a campaign calls a registered scenario: parameters -> (damage string, keyword arguments).
 
-Any scenario in ftgc_codegen.scenarios can be named. What it accepts is read from its run function's signature:
-``duration_s`` (every scenario), ``damage`` (a damage string, ftgc_codegen.aircraft.damage syntax), ``controller``
-(a controller variant, where the scenario offers several) and any other keyword argument (initial offsets, ...).
+Any registered scenario can be named. What it accepts is its declaration (``Scenario.accepts``): ``duration_s``
+(every scenario), ``damage`` (a damage string, ftgc_codegen.aircraft.damage syntax), ``controller`` (a controller
+variant, where the scenario offers several), ``disturbances`` and any other keyword argument (initial offsets, ...);
+``gtm_data`` (a path on this machine) is not a parameter: the campaign passes it from --gtm-data.
 Campaign parameters map onto those:
 
   <damage keyword>      elevator, aileron, rudder, elevator_in, thrust, engine1, aero, ... (the aircraft's own list):
@@ -14,22 +15,20 @@ Campaign parameters map onto those:
                         table and given to the run as one disturbance table (environment.spec_from_mapping)
   <argument>            any other keyword argument of the scenario's run function, passed through as is
 
-Which aircraft a scenario flies (for the damage keywords) and which models it needs built come from the scenario's
-name (``b747-approach`` -> models/b747); a campaign file can say ``models = [...]`` where that guess is wrong.
+Which models a scenario flies (built before the runs) and which aircraft's damage keywords apply (the first of them)
+come from the scenario's declaration (``Scenario.models``); a campaign file can say ``models = [...]`` to build more.
 """
 
 from __future__ import annotations
 
-import importlib
-import inspect
 import re
 from dataclasses import dataclass, field
 from typing import Any
 
-from .. import paths
 from ..errors import FtgcError
 
 RESERVED = ("duration_s", "damage", "controller")
+DATA = ("gtm_data",)  # paths of external data: given to every run by the campaign, never swept
 STUCK_WORDS = ("hold", "min", "max")
 
 
@@ -59,6 +58,7 @@ class ScenarioAdapter:
     damage_keywords: list[str] = field(default_factory=list)
     surfaces: list[str] = field(default_factory=list)
     accepts_disturbances: bool = False
+    data: list[str] = field(default_factory=list)  # external data paths it takes (gtm_data), from the campaign
     aircraft: Any = field(default=None, repr=False)  # built once: validating 400 damage strings must not rebuild it
 
     @classmethod
@@ -69,20 +69,20 @@ class ScenarioAdapter:
             s = get_scenario(name)
         except FtgcError:
             raise CampaignError(f"unknown scenario {name!r}; scenarios: {', '.join(scenario_names())}") from None
-        sig = inspect.signature(s.run)
-        var_kw = any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values())
-        args = {k: (None if p.default is p.empty else p.default) for k, p in sig.parameters.items()
-                if k not in RESERVED and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
-        found = [m for m in (models if models is not None else _guess_models(name))]
+        from ..registry import aircraft_names, load_aircraft, model_names
+
+        acc = tuple(s.accepts)
+        # disturbances: a table, not a parameter ([disturbances] and the disturbance parameters); data: paths
+        args: dict[str, Any] = {k: None for k in acc if k not in RESERVED + DATA + ("disturbances",)}
+        found = list(dict.fromkeys([*s.models, *(models or [])]))
         for m in found:
-            if not (paths.MODELS / m).is_dir():
-                raise CampaignError(f"scenario {name!r}: model {m!r} not found under models/")
-        takes_dist = "disturbances" in args
-        args.pop("disturbances", None)  # a table, not a parameter: [disturbances] and the disturbance parameters
-        ad = cls(name, s.description, float(s.duration_s), "damage" in sig.parameters or var_kw,
-                 "controller" in sig.parameters or var_kw, args, found, accepts_disturbances=takes_dist)
+            if m not in model_names():
+                raise CampaignError(f"scenario {name!r}: model {m!r} not found; models: {', '.join(model_names())}")
+        ad = cls(name, s.description, float(s.duration_s), "damage" in acc, "controller" in acc, args, found,
+                 accepts_disturbances="disturbances" in acc)
+        ad.data = [k for k in DATA if k in acc]
         if ad.accepts_damage:
-            ac = ad.aircraft = _aircraft(found)
+            ac = ad.aircraft = load_aircraft(s.models[0]) if s.models and s.models[0] in aircraft_names() else None
             if ac is not None:
                 from ..aircraft.damage import allowed_keywords
 
@@ -186,29 +186,6 @@ def scenario_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:
     if "disturbances" not in kwargs:
         return dict(kwargs)
     return {**kwargs, "disturbances": disturbance_spec(kwargs["disturbances"])}
-
-
-def _guess_models(scenario: str) -> list[str]:
-    """models/<m> whose name (- for _) starts the scenario name: b747-approach -> b747, ref-servo-step -> ref_servo."""
-    out = []
-    for d in sorted(paths.MODELS.iterdir()) if paths.MODELS.is_dir() else []:
-        if d.is_dir() and (d / "model.py").exists():
-            stem = d.name.replace("_", "-")
-            if scenario == stem or scenario.startswith(stem + "-"):
-                out.append(d.name)
-    # the longest match is the model (ref_servo over a hypothetical ref); keep only it
-    return sorted(out, key=len)[-1:] if out else []
-
-
-def _aircraft(models: list[str]) -> Any:
-    for m in models:
-        try:
-            mod = importlib.import_module(f"models.{m}.aircraft")
-        except ModuleNotFoundError:
-            continue
-        if hasattr(mod, "make_aircraft"):
-            return mod.make_aircraft()
-    return None
 
 
 def check_name(text: str, what: str) -> str:

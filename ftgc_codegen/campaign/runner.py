@@ -105,8 +105,10 @@ def _client(scheduler: str | None, workers: int, connect_timeout_s: float) -> tu
 
 def run_campaign(c: Campaign, out: Path, *, scheduler: str | None = None, workers: int = 2,
                  limit: int | None = None, progress: bool = True, client: Any = None,
-                 report: bool = True, connect_timeout_s: float = 15.0, retry_errors: bool = False) -> Summary:
-    """Execute the runs of ``c`` not yet in ``out``/results.parquet (at most ``limit`` of them) and report."""
+                 report: bool = True, connect_timeout_s: float = 15.0, retry_errors: bool = False,
+                 gtm_data: Path | None = None) -> Summary:
+    """Execute the runs of ``c`` not yet in ``out``/results.parquet (at most ``limit`` of them) and report.
+    ``gtm_data``: NASA's GTM tables, given to every run whose scenario takes them (not part of a run's key)."""
     out = Path(out)
     store = ResultStore(out)
     order = {r.key: r.index for r in c.runs}
@@ -128,7 +130,7 @@ def run_campaign(c: Campaign, out: Path, *, scheduler: str | None = None, worker
                 client, cluster = _client(scheduler, workers, connect_timeout_s)
             try:
                 n_workers = _n_workers(client)
-                _execute(c, todo, client, store, progress)
+                _execute(c, todo, client, store, progress, gtm_data)
             finally:
                 if own:
                     client.close()
@@ -159,7 +161,8 @@ def _n_workers(client: Any) -> int:
         return len(client.scheduler_info().get("workers", {}))
 
 
-def _execute(c: Campaign, todo: list[Run], client: Any, store: ResultStore, progress: bool) -> None:
+def _execute(c: Campaign, todo: list[Run], client: Any, store: ResultStore, progress: bool,
+             gtm_data: Path | None = None) -> None:
     from dask.distributed import as_completed
     from tqdm import tqdm
 
@@ -169,7 +172,13 @@ def _execute(c: Campaign, todo: list[Run], client: Any, store: ResultStore, prog
         calls.setdefault(r.call_key or r.key, []).append(r)
     first = [rs[0] for rs in calls.values()]
     # task keys carry the call key, so the scheduler's dashboard and logs name the run
-    futures = client.map(execute, [r.to_dict() for r in first], key=[f"ftgc-run-{k}" for k in calls], pure=False)
+    from ..registry import trees
+
+    user = [str(t.models) for t in trees() if not t.shipped]
+    # where the worker finds the models and the data: the same as this client's (paths, not part of the run key)
+    where = {"models_dir": user[0] if user else None, "gtm_data": str(gtm_data) if gtm_data is not None else None}
+    futures = client.map(execute, [{**r.to_dict(), **where} for r in first], key=[f"ftgc-run-{k}" for k in calls],
+                         pure=False)
     fut_runs = {f.key: calls[f.key.removeprefix("ftgc-run-")] for f in futures}
     buf: list[dict[str, Any]] = []
     last = time.monotonic()

@@ -33,11 +33,17 @@ def execute(run: dict[str, Any]) -> dict[str, Any]:
     row: dict[str, Any] = {"key": run["key"], "index": run["index"], "error": "", "metrics": {},
                            "worker": f"{socket.gethostname()}:{os.getpid()}"}
     try:
+        from ..registry import trees, use_models
         from ..scenarios import get_scenario
         from .adapter import scenario_kwargs
 
+        user = [str(t.models) for t in trees() if not t.shipped]
+        if run.get("models_dir") != (user[0] if user else None):
+            use_models(run.get("models_dir"))
         s = get_scenario(run["scenario"])
         kw = dict(scenario_kwargs(run["kwargs"]), duration_s=run["duration_s"])
+        if run.get("gtm_data") and "gtm_data" in s.accepts:
+            kw["gtm_data"] = run["gtm_data"]
         if run["accepts_damage"]:
             kw["damage"] = run["damage"]
         res = s.run(**kw)

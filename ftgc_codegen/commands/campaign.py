@@ -39,6 +39,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rerun", metavar="KEY", help="fly one run alone in this process and write its time series")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON document")
+    p.add_argument("--gtm-data", metavar="PATH", type=Path,
+                   help="NASA's GTM tables for gtm-* scenarios (default: $FTGC_GTM_DATA)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -68,7 +70,9 @@ def run(args: argparse.Namespace) -> int:
             print(f"{c.name} run {r.index} ({r.key}, {r.controller}): {oc}{': ' + err if err else ''}; wrote {out}")
         return 0
     out = args.out or Path("out") / "campaigns" / c.name
-    s = run_campaign(c, out, scheduler=args.scheduler, workers=args.workers,
+    from ._data import gtm_data
+
+    s = run_campaign(c, out, gtm_data=gtm_data(args.gtm_data), scheduler=args.scheduler, workers=args.workers,
                      limit=0 if args.report_only else args.limit, progress=not args.no_progress,
                      retry_errors=args.retry_errors)
     if args.json:

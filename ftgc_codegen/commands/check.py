@@ -12,7 +12,6 @@ import json
 from collections.abc import Mapping
 from pathlib import Path
 
-from .. import paths
 from ..decisions import BLEND_FILE, blend_weights, read_blend, read_record, write_blend
 from ..errors import CheckFailed
 from ..loop import Blend, Loop
@@ -61,7 +60,9 @@ def _optimise(m: Model, loops: list[Loop], seed: int) -> tuple[str | None, set[t
     if not weights:
         return None, done
     path = write_blend(m.name, weights, {k: v for k, v in search.items() if k in weights})
-    return path.relative_to(paths.ROOT).as_posix(), done
+    from ..registry import tree_of
+
+    return path.relative_to(tree_of(m.name).root).as_posix(), done
 
 
 def _verify(m: Model, lp: Loop, alphas: dict, seed: int, skip: set[tuple[str, str]]) -> dict[str, str]:

@@ -19,17 +19,6 @@ def configure(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.gtm_data is not None:
-        import os
-
-        from models.gtm.data import find_path
-
-        if find_path(args.gtm_data) is None:
-            from ..errors import DataFileError
-
-            raise DataFileError(f"--gtm-data {args.gtm_data}: no T2_polynomial_aerodatabase.mat there; give the file, "
-                                "a folder holding it, or a GTM_DesignSim checkout (github.com/nasa/GTM_DesignSim)")
-        os.environ["FTGC_GTM_DATA"] = str(args.gtm_data)  # the scenarios resolve the data from here
     from ..errors import FtgcError
     from ..report import write_report
     from ..scenarios import scenario_names
@@ -37,7 +26,9 @@ def run(args: argparse.Namespace) -> int:
     bad = [n for n in (args.only or []) if n not in scenario_names()]
     if bad:
         raise FtgcError(f"unknown scenario(s) {bad}; scenarios: {', '.join(scenario_names())}")
-    path = write_report(args.out, reuse=not args.rerun, names=args.only or None,
+    from ._data import gtm_data
+
+    path = write_report(args.out, reuse=not args.rerun, names=args.only or None, gtm_data=gtm_data(args.gtm_data),
                         progress=lambda n: print(f"  {n} ...", file=sys.stderr, flush=True))
     print(f"wrote {path}")
     return 0

@@ -42,17 +42,6 @@ def configure(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.gtm_data is not None:
-        import os
-
-        from models.gtm.data import find_path
-
-        if find_path(args.gtm_data) is None:
-            from ..errors import DataFileError
-
-            raise DataFileError(f"--gtm-data {args.gtm_data}: no T2_polynomial_aerodatabase.mat there; give the file, "
-                                "a folder holding it, or a GTM_DesignSim checkout (github.com/nasa/GTM_DesignSim)")
-        os.environ["FTGC_GTM_DATA"] = str(args.gtm_data)  # the scenarios resolve the data from here
     from ..scenarios import get_scenario, scenario_names
     from ..scenarios.base import write_outputs
 
@@ -85,7 +74,13 @@ def run(args: argparse.Namespace) -> int:
             takes = [n for n in scenario_names() if "disturbances" in get_scenario(n).accepts]
             raise FtgcError(f"scenario '{s.name}' takes no disturbances; scenarios that do: {', '.join(takes)}")
         params["disturbances"] = dist
-    res = s.run(**params)
+    from ._data import gtm_data
+
+    gtm = gtm_data(args.gtm_data)
+    if gtm is not None and "gtm_data" in s.accepts:  # a path on this machine, not part of run.json
+        res = s.run(**params, gtm_data=gtm)
+    else:
+        res = s.run(**params)
     if "disturbances" in params:
         params["disturbances"] = dist.cli_args()  # run.json: the flags that rerun it
     out = args.out or Path("out") / s.name

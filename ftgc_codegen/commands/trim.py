@@ -66,16 +66,16 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def _aircraft(args: argparse.Namespace):  # -> Aircraft
     from ..registry import load_aircraft
 
-    ac = load_aircraft(args.model)
     if args.model != "gtm":
         if args.gtm_data is not None:
             raise FtgcError(f"--gtm-data applies to the gtm model only, not {args.model}")
-        return ac
-    from models.gtm.aircraft import make_aircraft
-    from models.gtm.data import load
+        return load_aircraft(args.model)
+    from ._data import gtm_data
 
-    # models/gtm/data.py: --gtm-data PATH, else $FTGC_GTM_DATA; missing/altered file -> one-line DataFileError
-    return make_aircraft(load(args.gtm_data))
+    # --gtm-data PATH, else $FTGC_GTM_DATA, passed to the model; missing/altered file -> one-line DataFileError
+    ac = load_aircraft("gtm", gtm_data(args.gtm_data))
+    ac.table_values()
+    return ac
 
 
 def run(args: argparse.Namespace) -> int:

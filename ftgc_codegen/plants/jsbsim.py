@@ -356,9 +356,9 @@ def engine_law(aircraft: Any, h: float) -> float:
 
 def _b747() -> Any:
     if "ac" not in _TRIMMER:
-        from models.b747.aircraft import make_aircraft
+        from ..registry import load_aircraft
 
-        _TRIMMER["ac"] = make_aircraft()
+        _TRIMMER["ac"] = load_aircraft("b747")
     return _TRIMMER["ac"]
 
 

@@ -1,8 +1,8 @@
-"""Named scenarios: `ftgc-gen sim NAME` runs one and writes its time series, plots and metrics."""
+"""Named scenarios: `ftgc-gen sim NAME` runs one and writes its time series, plots and metrics. The scenarios
+themselves live beside their models (<models>/<name>/scenarios.py); base.py is the registry they fill."""
 
 from __future__ import annotations
 
-from . import b747, b747_landing, gtm, reference, uav  # noqa: F401  (registers the scenarios)
-from .base import SCENARIOS, Scenario, SimResult, get_scenario, scenario_names
+from .base import SCENARIOS, Scenario, SimResult, get_scenario, load_all, scenario_names
 
-__all__ = ["SCENARIOS", "Scenario", "SimResult", "get_scenario", "scenario_names"]
+__all__ = ["SCENARIOS", "Scenario", "SimResult", "get_scenario", "load_all", "scenario_names"]

@@ -1,4 +1,9 @@
-"""Scenario registry and the outputs every run writes: timeseries.csv, metrics.json, run.json, plots (PNG)."""
+"""Scenario registry and the outputs every run writes: timeseries.csv, metrics.json, run.json, plots (PNG).
+
+Scenarios live beside their models (<models>/<name>/scenarios.py) and register themselves here when that module is
+imported; the registry imports those modules on first use (registry.scenario_modules), so the toolchain names no
+model. A scenario declares what it takes (``accepts``) and which models it flies (``models``; by default the model
+whose folder registers it): the CLI and campaigns read both from the declaration."""
 
 from __future__ import annotations
 
@@ -30,24 +35,57 @@ class Scenario:
     run: Callable[..., SimResult]
     duration_s: float
     seed_figures: str = ""
-    # the run's keyword parameters beyond duration_s, declared (the CLI and campaigns check them against this)
+    # the run's keyword parameters beyond duration_s, declared (the CLI and campaigns check them against this):
+    # "damage" (a damage string), "disturbances", "plant", "gtm_data" (the path of NASA's GTM tables), or any other
+    # keyword argument of run (a number or string a campaign may sweep)
     accepts: tuple[str, ...] = ()
+    # the models it flies, the aircraft first (its damage keywords apply); () = the model whose folder registers it
+    models: tuple[str, ...] = ()
 
 
 SCENARIOS: dict[str, Scenario] = {}
+_loaded: set[str] = set()  # scenarios modules imported so far
+
+
+def _model_of(module: str) -> str | None:
+    """The model folder a module belongs to: ftgc_codegen.models.<name>.* or the user package's <name>.*."""
+    from ..registry import SHIPPED, USER_PACKAGE
+
+    for pkg in (SHIPPED.package, USER_PACKAGE):
+        if module.startswith(pkg + "."):
+            return module[len(pkg) + 1:].split(".")[0]
+    return None
 
 
 def register(s: Scenario) -> Scenario:
+    if not s.models:
+        m = _model_of(getattr(s.run, "__module__", "") or "")
+        if m is None:
+            raise FtgcError(f"scenario {s.name!r} declares no models (Scenario(models=(...)))")
+        s.models = (m,)
     SCENARIOS[s.name] = s
     return s
 
 
+def load_all() -> dict[str, Scenario]:
+    """Import the scenarios module of every known model folder (once each): they register their scenarios."""
+    import importlib
+
+    from ..registry import scenario_modules
+
+    for _model, module in scenario_modules():
+        if module not in _loaded:
+            importlib.import_module(module)
+            _loaded.add(module)
+    return SCENARIOS
+
+
 def scenario_names() -> list[str]:
-    return sorted(SCENARIOS)
+    return sorted(load_all())
 
 
 def get_scenario(name: str) -> Scenario:
-    if name not in SCENARIOS:
+    if name not in load_all():
         raise FtgcError(f"unknown scenario '{name}'; scenarios: {', '.join(scenario_names())}")
     return SCENARIOS[name]
 

@@ -4,9 +4,9 @@ CC ?= cc
 CFLAGS ?= -std=c99 -O3 -Wall -Wextra -Werror -pedantic
 SRC = b747_casadi.c b747_controller.c b747_inner_riccati.c b747_interface.c b747_outer_riccati.c b747_path_riccati.c b747_plant.c b747_speed_riccati.c
 # the hand-written C these files compile (the Riccati solver) stays where it is in the repository
-INCLUDE = -I. -I../../ftgc_codegen/c
+INCLUDE = -I. -I../../c
 
-libb747.so: $(SRC) $(wildcard *.h) $(wildcard ../../ftgc_codegen/c/*.c ../../ftgc_codegen/c/*.h)
+libb747.so: $(SRC) $(wildcard *.h) $(wildcard ../../c/*.c ../../c/*.h)
 	$(CC) $(CFLAGS) $(INCLUDE) -shared -fPIC -o $@ $(SRC) -lm
 
 clean:

@@ -70,5 +70,5 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "bd7275f0906510f7145b53e0f64637706cfde92693e788b1c3da6f5d1aad70ff";
+    return "bb3d0938a17a5a6a925c79885e92cedde8b9725c89ccc344609c70b5911a72a4";
 }

@@ -4,9 +4,9 @@ CC ?= cc
 CFLAGS ?= -std=c99 -O3 -Wall -Wextra -Werror -pedantic
 SRC = gtm_casadi.c gtm_controller.c gtm_interface.c gtm_plant.c gtm_sp_ref_riccati.c gtm_sp_riccati.c
 # the hand-written C these files compile (the Riccati solver) stays where it is in the repository
-INCLUDE = -I. -I../../ftgc_codegen/c
+INCLUDE = -I. -I../../c
 
-libgtm.so: $(SRC) $(wildcard *.h) $(wildcard ../../ftgc_codegen/c/*.c ../../ftgc_codegen/c/*.h)
+libgtm.so: $(SRC) $(wildcard *.h) $(wildcard ../../c/*.c ../../c/*.h)
 	$(CC) $(CFLAGS) $(INCLUDE) -shared -fPIC -o $@ $(SRC) -lm
 
 clean:

@@ -27,7 +27,7 @@ extern "C" {
 #define GTM_N_TEL 16
 #define GTM_N_STAGES 2
 #define GTM_N_TEL_LOOP 8
-#define GTM_SOURCE_HASH "995c71f09d485a94564bb800171af584d5b3e8ec6bbd078fe8ad29dcfea927e0"
+#define GTM_SOURCE_HASH "95038aac87b7e5cad84be1b074db7505d6577053d4a5697459fb80e80487650d"
 
 /* loop "sp": augmented state [int_dalpha, dalpha, q, z], inputs [de] */
 typedef struct {

@@ -74,5 +74,5 @@ long gtm_plant_ws_size(void)
 
 const char *gtm_plant_source_hash(void)
 {
-    return "995c71f09d485a94564bb800171af584d5b3e8ec6bbd078fe8ad29dcfea927e0";
+    return "95038aac87b7e5cad84be1b074db7505d6577053d4a5697459fb80e80487650d";
 }

@@ -26,7 +26,7 @@ extern "C" {
 #define REF_BLEND_N_TEL 8
 #define REF_BLEND_N_STAGES 1
 #define REF_BLEND_N_TEL_LOOP 8
-#define REF_BLEND_SOURCE_HASH "47b726da15fb5f630023e102d10fb581c5d7cddae4cae221158aabb0a476b75d"
+#define REF_BLEND_SOURCE_HASH "e10fb6018d75b98993f75542c540d0c3b47451dadfab7ccf5dfd76faebee0998"
 
 /* loop "coupled": augmented state [x1, x2, x3], inputs [u1, u2] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u1, u2
 """
 
 MODEL = "ref_blend"
-SOURCE_HASH = "47b726da15fb5f630023e102d10fb581c5d7cddae4cae221158aabb0a476b75d"
+SOURCE_HASH = "e10fb6018d75b98993f75542c540d0c3b47451dadfab7ccf5dfd76faebee0998"
 DT = 0.01
 INPUTS = ['x1', 'x2', 'x3']
 OUTPUTS = ['u1', 'u2']

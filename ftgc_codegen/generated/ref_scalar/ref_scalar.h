@@ -26,7 +26,7 @@ extern "C" {
 #define REF_SCALAR_N_TEL 8
 #define REF_SCALAR_N_STAGES 1
 #define REF_SCALAR_N_TEL_LOOP 8
-#define REF_SCALAR_SOURCE_HASH "1cf259d39331214c5d0ad5a09371ff56e3eed7273922c9e4dcb395db18d3a6db"
+#define REF_SCALAR_SOURCE_HASH "9c11e2df7b558f76833c5a79aca8d0b455a85bc578f7b5377c7db6e8bbcb5e32"
 
 /* loop "cubic": augmented state [x], inputs [u] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_scalar"
-SOURCE_HASH = "1cf259d39331214c5d0ad5a09371ff56e3eed7273922c9e4dcb395db18d3a6db"
+SOURCE_HASH = "9c11e2df7b558f76833c5a79aca8d0b455a85bc578f7b5377c7db6e8bbcb5e32"
 DT = 0.001
 INPUTS = ['x']
 OUTPUTS = ['u']

@@ -4,9 +4,9 @@ CC ?= cc
 CFLAGS ?= -std=c99 -O3 -Wall -Wextra -Werror -pedantic
 SRC = ref_servo_casadi.c ref_servo_controller.c ref_servo_interface.c ref_servo_pitch_riccati.c
 # the hand-written C these files compile (the Riccati solver) stays where it is in the repository
-INCLUDE = -I. -I../../ftgc_codegen/c
+INCLUDE = -I. -I../../c
 
-libref_servo.so: $(SRC) $(wildcard *.h) $(wildcard ../../ftgc_codegen/c/*.c ../../ftgc_codegen/c/*.h)
+libref_servo.so: $(SRC) $(wildcard *.h) $(wildcard ../../c/*.c ../../c/*.h)
 	$(CC) $(CFLAGS) $(INCLUDE) -shared -fPIC -o $@ $(SRC) -lm
 
 clean:

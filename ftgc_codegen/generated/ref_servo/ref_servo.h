@@ -26,7 +26,7 @@ extern "C" {
 #define REF_SERVO_N_TEL 8
 #define REF_SERVO_N_STAGES 1
 #define REF_SERVO_N_TEL_LOOP 8
-#define REF_SERVO_SOURCE_HASH "e3cf0d6d9bd79a57fe8f09992a414d3a14eddc45a37dbe18f164278de0765109"
+#define REF_SERVO_SOURCE_HASH "998474fd2a96aa9f018826eaa2691c4a1711927bf0b01ec0a971d73424ee23b2"
 
 /* loop "pitch": augmented state [int_theta, theta, q, z], inputs [u] */
 typedef struct {

@@ -4,9 +4,9 @@ CC ?= cc
 CFLAGS ?= -std=c99 -O3 -Wall -Wextra -Werror -pedantic
 SRC = uav_casadi.c uav_controller.c uav_glide_riccati.c uav_interface.c uav_plant.c
 # the hand-written C these files compile (the Riccati solver) stays where it is in the repository
-INCLUDE = -I. -I../../ftgc_codegen/c
+INCLUDE = -I. -I../../c
 
-libuav.so: $(SRC) $(wildcard *.h) $(wildcard ../../ftgc_codegen/c/*.c ../../ftgc_codegen/c/*.h)
+libuav.so: $(SRC) $(wildcard *.h) $(wildcard ../../c/*.c ../../c/*.h)
 	$(CC) $(CFLAGS) $(INCLUDE) -shared -fPIC -o $@ $(SRC) -lm
 
 clean:

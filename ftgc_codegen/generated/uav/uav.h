@@ -26,7 +26,7 @@ extern "C" {
 #define UAV_N_TEL 8
 #define UAV_N_STAGES 1
 #define UAV_N_TEL_LOOP 8
-#define UAV_SOURCE_HASH "50151858e146782a498a63d633e07cad0ffb6a5c6fe58960132abc3a68aca4dc"
+#define UAV_SOURCE_HASH "fda2e5c911b9864a8fbcbe13417098e554ea2b7ebb0d9fe624f0f76b73b41eca"
 
 /* loop "glide": augmented state [int_e_d, e_v, d_alpha, q, d_theta, e_d, d_throttle, d_elevator, z], inputs [d_throttle, d_elevator] */
 typedef struct {

@@ -70,5 +70,5 @@ long uav_plant_ws_size(void)
 
 const char *uav_plant_source_hash(void)
 {
-    return "50151858e146782a498a63d633e07cad0ffb6a5c6fe58960132abc3a68aca4dc";
+    return "fda2e5c911b9864a8fbcbe13417098e554ea2b7ebb0d9fe624f0f76b73b41eca";
 }

@@ -13,15 +13,16 @@ the throttle is held at trim, so the phugoid and speed drift are free, as in a s
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..aircraft.damage import Damage
-from ..errors import FtgcError
-from ..runtime import load_controller, load_plant
-from .base import Scenario, SimResult, register
+from ftgc_codegen.aircraft.damage import Damage
+from ftgc_codegen.errors import FtgcError
+from ftgc_codegen.runtime import load_controller, load_plant
+from ftgc_codegen.scenarios.base import Scenario, SimResult, register
 
 DEG = np.pi / 180.0
 FT = 0.3048
@@ -53,22 +54,28 @@ class Setup:
 _SETUP: dict[str, Setup] = {}
 
 
-def setup() -> Setup:
-    """Load NASA's tables (FTGC_GTM_DATA; a missing file raises the one-line DataFileError), trim the healthy GTM at
-    alpha = 3 deg, gamma = 0 (Table 5.1) and compute the design coefficients and the lateral SAS gain there."""
-    if "healthy" in _SETUP:
-        return _SETUP["healthy"]
+def setup(gtm_data: str | os.PathLike[str] | None = None) -> Setup:
+    """Load NASA's tables from ``gtm_data`` (the CLI's --gtm-data or $FTGC_GTM_DATA, passed down; a missing file
+    raises the one-line DataFileError), trim the healthy GTM at alpha = 3 deg, gamma = 0 (Table 5.1) and compute the
+    design coefficients and the lateral SAS gain there. Cached per data file; None reuses the last setup."""
+    from .data import resolve_path
+
+    if gtm_data is None and _SETUP:
+        return _SETUP[next(reversed(_SETUP))]
+    key = str(resolve_path(gtm_data).resolve())
+    if key in _SETUP:
+        return _SETUP[key]
     from scipy.linalg import solve_continuous_are
 
-    from models.gtm.aircraft import KT, make_aircraft
-    from models.gtm.design import design_values
+    from ftgc_codegen.aircraft import rigid_body as rb
+    from ftgc_codegen.aircraft.linearize import linearize
+    from ftgc_codegen.aircraft.trim import trim
 
-    from ..aircraft import rigid_body as rb
-    from ..aircraft.linearize import linearize
-    from ..aircraft.trim import trim
+    from .aircraft import KT, make_aircraft
+    from .design import design_values
 
-    ac = make_aircraft()
-    ac.table_values()  # DataFileError here when the database is absent
+    ac = make_aircraft(key)
+    ac.table_values()  # DataFileError here when the database is not NASA's file
     f = rb.dynamics(ac)
     tr = trim(ac, ALT0, V_GUESS_KT * KT, "tas", p=[0, 0], f=f, alpha=ALPHA0, lateral="beta0",
               controls=ac.trim_controls())
@@ -80,7 +87,7 @@ def setup() -> Setup:
     Ql, Rl = np.diag([10.0, 10.0, 1.0, 1.0]), np.diag([1.0, 1.0])
     P = solve_continuous_are(Al, Bl, Ql, Rl)
     s = Setup(ac, tr, dv, np.linalg.solve(Rl, Bl.T @ P))
-    _SETUP["healthy"] = s
+    _SETUP[key] = s
     return s
 
 
@@ -92,13 +99,14 @@ def controller_inputs(s: Setup, names: list[str]) -> np.ndarray:
 
 def fly(duration_s: float, alpha_cmd: Callable[[float], float] | None = None, damage: str = "",
         gamma: tuple[float, ...] = SDRE, sigma: float = SIGMA,
-        probe: Callable[[float, object, np.ndarray], None] | None = None) -> dict[str, np.ndarray]:
+        probe: Callable[[float, object, np.ndarray], None] | None = None,
+        gtm_data: str | os.PathLike[str] | None = None) -> dict[str, np.ndarray]:
     """Fly the GTM closed loop from the healthy trim; alpha_cmd(t) [rad] (default: hold trim alpha).
 
     probe(t, controller, x), if given, is called after each controller step (tests read gains and inputs there)."""
-    from models.gtm.model import ADAPT, MEASURED
+    from .model import ADAPT, MEASURED
 
-    s = setup()
+    s = setup(gtm_data)
     ac = s.ac
     ctrl = load_controller("gtm")
     plant = load_plant("gtm", runtime_values={"tables": ac.table_values()})
@@ -163,7 +171,7 @@ def _maxabs(e: np.ndarray) -> float:
 
 
 def _gamma_rad(r: dict[str, np.ndarray]) -> np.ndarray:
-    from ..aircraft.rigid_body import flight_path_angles
+    from ftgc_codegen.aircraft.rigid_body import flight_path_angles
 
     v, ph, th, a, b = r["Vt_mps"], r["phi_rad"], r["theta_rad"], r["alpha_rad"], r["beta_rad"]
     out = np.empty_like(a)
@@ -177,7 +185,7 @@ def _gamma_rad(r: dict[str, np.ndarray]) -> np.ndarray:
 def _actuator_metrics(r: dict[str, np.ndarray], prefix: str = "") -> dict:
     """Saturation, excursion and oscillation of the elevator, aileron and rudder (flight_metrics) against the
     GTM's travel (the database's breakpoint ranges; NASA gives no rate limits, so no rate figure)."""
-    from .flight_metrics import actuators_report
+    from ftgc_codegen.scenarios.flight_metrics import actuators_report
 
     spec = {s.name: s for s in setup().ac.inputs}
     lim = {"elevator": (spec["elev_lob"].lo, spec["elev_lob"].hi, None, "rad"),
@@ -190,9 +198,9 @@ def _kh_max(r: dict[str, np.ndarray]) -> float:
     return float(max(np.abs(r[f"xc_Kh_{c}"]).max() for c in ("I", "alpha", "q", "z")))
 
 
-def _trim_hold(duration_s: float = 30.0) -> SimResult:
+def _trim_hold(duration_s: float = 30.0, gtm_data: str | os.PathLike[str] | None = None) -> SimResult:
     """Seed Table 5.1, Fig. 5.2-5.3: the healthy GTM trimmed at alpha = 3 deg, gamma = 0, held for 30 s."""
-    s = setup()
+    s = setup(gtm_data)
     r = fly(duration_s)
     gam = _gamma_rad(r)
     series = {"t_s": r["t_s"], "alpha_deg": np.degrees(r["alpha_rad"]), "gamma_deg": np.degrees(gam),
@@ -217,9 +225,11 @@ def _trim_hold(duration_s: float = 30.0) -> SimResult:
     return SimResult(series, metrics, figs)
 
 
-def _stabilize(duration_s: float = 30.0, damage: str = "case=6@10") -> SimResult:
+def _stabilize(duration_s: float = 30.0, damage: str = "case=6@10",
+               gtm_data: str | os.PathLike[str] | None = None) -> SimResult:
     """Seed Fig. 5.4-5.6: damage case 6 (left stabilizer and elevator gone) at 10 s, SDRE vs SDRE+MRAC. Claim: both
     hold alpha within 0.5 deg of trim from 10 s after the damage on."""
+    setup(gtm_data)
     base = fly(duration_s, damage=damage)
     adap = fly(duration_s, damage=damage, gamma=GAMMA, sigma=SIGMA)
     t = base["t_s"]
@@ -241,7 +251,7 @@ def _stabilize(duration_s: float = 30.0, damage: str = "case=6@10") -> SimResult
         metrics[f"{lab}_q_max_degps"] = _maxabs(series[f"q_{lab}_degps"])
         metrics[f"{lab}_riccati_fallbacks"] = int(r["fallbacks"][-1])
     # the elevator's ringing after the damage: content above 1 Hz (faster than the loops' own modes) over 6 s
-    from .flight_metrics import ringing
+    from ftgc_codegen.scenarios.flight_metrics import ringing
 
     w6 = (t >= t_d) & (t < t_d + 6.0)
     for lab, r in (("sdre", base), ("mrac", adap)):
@@ -278,10 +288,12 @@ def alpha_doublet(t: float, t0: float = DOUBLET["t0"], amp_deg: float = DOUBLET[
     return ALPHA0
 
 
-def _aoa_doublet(duration_s: float = 30.0, damage: str = "case=6") -> SimResult:
+def _aoa_doublet(duration_s: float = 30.0, damage: str = "case=6",
+                 gtm_data: str | os.PathLike[str] | None = None) -> SimResult:
     """Seed Fig. 5.7-5.11: damage case 6 from t = 0, an alpha doublet from 5 s; the undamaged reference response
     (the healthy GTM flown by the SDRE), the damaged GTM by the SDRE and by SDRE+MRAC. Claim: SDRE+MRAC's alpha error
     RMS against the reference response is lower than the SDRE's."""
+    setup(gtm_data)
     perfect = fly(duration_s, alpha_doublet)
     base = fly(duration_s, alpha_doublet, damage=damage)
     adap = fly(duration_s, alpha_doublet, damage=damage, gamma=GAMMA, sigma=SIGMA)
@@ -331,8 +343,8 @@ def _aoa_doublet(duration_s: float = 30.0, damage: str = "case=6") -> SimResult:
 
 
 register(Scenario("gtm-trim", "GTM trimmed at alpha = 3 deg, gamma = 0 (Table 5.1), 30 s hold", _trim_hold, 30.0,
-                  "Table 5.1, Fig. 5.2-5.3"))
+                  "Table 5.1, Fig. 5.2-5.3", accepts=("gtm_data",)))
 register(Scenario("gtm-stabilize", "GTM damage case 6 at 10 s, SDRE vs SDRE+MRAC", _stabilize, 30.0,
-                  "Fig. 5.4-5.6", accepts=('damage',)))
+                  "Fig. 5.4-5.6", accepts=("damage", "gtm_data")))
 register(Scenario("gtm-aoa-doublet", "GTM damage case 6 from t = 0, alpha doublet: reference vs SDRE vs SDRE+MRAC",
-                  _aoa_doublet, 30.0, "Fig. 5.7-5.11", accepts=('damage',)))
+                  _aoa_doublet, 30.0, "Fig. 5.7-5.11", accepts=("damage", "gtm_data")))

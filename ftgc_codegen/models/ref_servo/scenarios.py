@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..runtime import load_controller
-from .base import Scenario, SimResult, register
+from ftgc_codegen.runtime import load_controller
+from ftgc_codegen.scenarios.base import Scenario, SimResult, register
 
 
 def _ref_servo_step(duration_s: float = 20.0, d: float = 0.7, ref: float = 0.5) -> SimResult:
     """Reference (c): the pendulum with a constant moment d tracks a theta step; z carries d, the servo
     removes the steady-state error. Known answer: theta -> ref, u -> (w2 sin(ref) - d) / b."""
-    from models.ref_servo.model import W2, B, C
+    from .model import W2, B, C
 
     ctrl = load_controller("ref_servo")
     dt = ctrl.dt

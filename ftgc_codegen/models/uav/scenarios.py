@@ -8,17 +8,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..aircraft.damage import Damage
-from ..runtime import load_controller, load_plant
-from .b747 import NonFiniteState
-from .base import Scenario, SimResult, register
+from ftgc_codegen.aircraft.damage import Damage
+from ftgc_codegen.closed_loop import NonFiniteState
+from ftgc_codegen.runtime import load_controller, load_plant
+from ftgc_codegen.scenarios.base import Scenario, SimResult, register
 
 DEG = np.pi / 180.0
 
 
 def fly_uav(controller: str, duration_s: float, damage: str = "", damaged_target: float = 0.0) -> dict:
-    from models.uav.aircraft import make_aircraft
-    from models.uav.model import TRAJ_DEFAULTS, TRAJ_INPUTS, TRIM
+    from .aircraft import make_aircraft
+    from .model import TRAJ_DEFAULTS, TRAJ_INPUTS, TRIM
 
     ac = make_aircraft()
     ctrl = load_controller(controller)
@@ -44,7 +44,8 @@ def fly_uav(controller: str, duration_s: float, damage: str = "", damaged_target
     import casadi as ca
 
     from ftgc_codegen.aircraft.rigid_body import flight_path_angles
-    from models.uav.model import approach_trajectory
+
+    from .model import approach_trajectory
 
     traj = approach_trajectory(*tp)
     d = np.array([float(traj.distance(ca.DM(r[10:13]))[0]) for r in R])
@@ -60,10 +61,10 @@ def _metrics(r: dict, capture_s: float = 15.0) -> dict:
     t = r["t_s"]
     after = t > capture_s
     de = r["elevator_deg"]
-    from models.uav.aircraft import make_aircraft
-    from models.uav.model import U_HI, U_LO
+    from ftgc_codegen.scenarios.flight_metrics import actuators_report
 
-    from .flight_metrics import actuators_report
+    from .aircraft import make_aircraft
+    from .model import U_HI, U_LO
 
     sat = (de >= np.degrees(U_HI[1]) - 1e-9) | (de <= np.degrees(U_LO[1]) + 1e-9)
     spec = {s.name: s for s in make_aircraft().inputs}
@@ -126,8 +127,8 @@ def _thrust_loss_uncertain(duration_s: float = 60.0, damage: str = "thrust=0, el
 
 
 register(Scenario("uav-glideslope", "UAV -4 deg glide slope capture, undamaged, SDRE vs DI", _glideslope, 60.0,
-                  "Fig. 4.2-4.9", accepts=('damage',)))
+                  "Fig. 4.2-4.9", accepts=('damage',), models=("uav", "uav_ndi")))
 register(Scenario("uav-thrust-loss", "UAV loss of thrust from t = 0, damaged-target guidance, SDRE vs DI",
-                  _thrust_loss, 60.0, "Fig. 4.10-4.17", accepts=('damage',)))
+                  _thrust_loss, 60.0, "Fig. 4.10-4.17", accepts=('damage',), models=("uav", "uav_ndi")))
 register(Scenario("uav-thrust-loss-uncertain", "UAV loss of thrust + elevator Lambda 0.8 + 20 % aero error, SDRE vs DI",
-                  _thrust_loss_uncertain, 60.0, "Fig. 4.18", accepts=('damage',)))
+                  _thrust_loss_uncertain, 60.0, "Fig. 4.18", accepts=('damage',), models=("uav", "uav_ndi")))

@@ -19,7 +19,8 @@ import casadi as ca
 
 from ftgc_codegen.aircraft import rigid_body as rb
 from ftgc_codegen.aircraft.atmosphere import isa
-from models.uav.aircraft import UAV
+
+from ..uav.aircraft import UAV
 
 
 @dataclass(frozen=True)

@@ -21,9 +21,9 @@ import numpy as np
 from ftgc_codegen.aircraft import rigid_body as rb
 from ftgc_codegen.aircraft.base import STATE_NAMES
 from ftgc_codegen.model import Controller, Model
-from models.uav.aircraft import UAV
-from models.uav.model import LIMITS, TRAJ_INPUTS, U_HI, U_LO, approach_trajectory, guidance
 
+from ..uav.aircraft import UAV
+from ..uav.model import LIMITS, TRAJ_INPUTS, U_HI, U_LO, approach_trajectory, guidance
 from .ndi import NdiGains, elevator_for, throttle_for, thrust_required
 
 DT = 0.01

@@ -2,7 +2,8 @@
 the outer loop's integrator state."""
 
 from ftgc_codegen.interface import Declarations, out
-from models.uav.signals import CONTROLLER_INPUTS, SURF
+
+from ..uav.signals import CONTROLLER_INPUTS, SURF
 
 SIGNALS = Declarations(
     controller_inputs=CONTROLLER_INPUTS,

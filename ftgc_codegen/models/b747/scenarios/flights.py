@@ -13,12 +13,12 @@ from typing import Any
 
 import numpy as np
 
-from .. import closed_loop
-from ..aircraft.trim import trim
-from ..closed_loop import AircraftPlant, NonFiniteState  # noqa: F401 (NonFiniteState: re-exported for callers)
-from ..runtime import load_controller
-from .base import Scenario, SimResult, register
-from .flight_metrics import actuators_report, peak_to_peak
+from ftgc_codegen import closed_loop
+from ftgc_codegen.aircraft.trim import trim
+from ftgc_codegen.closed_loop import AircraftPlant, NonFiniteState  # noqa: F401 (NonFiniteState: re-exported for callers)
+from ftgc_codegen.runtime import load_controller
+from ftgc_codegen.scenarios.base import Scenario, SimResult, register
+from ftgc_codegen.scenarios.flight_metrics import actuators_report, peak_to_peak
 
 DEG = np.pi / 180.0
 ALT0, V0 = 3000.0, 150.0  # seed §2.5 / §4.4.2 trim: 3000 m, 150 m/s
@@ -29,7 +29,7 @@ def flight_path_series(X: np.ndarray) -> np.ndarray:
     """gamma, chi, mu for every row of X (N x 12) in one CasADi call."""
     import casadi as ca
 
-    from ..aircraft.rigid_body import flight_path_angles
+    from ftgc_codegen.aircraft.rigid_body import flight_path_angles
 
     xs = ca.SX.sym("x", 12)
     F = ca.Function("fpa", [xs], [ca.vertcat(*flight_path_angles(xs))]).map(X.shape[0])
@@ -50,7 +50,7 @@ _TRIM: dict = {}
 def b747_trim():
     """The seed's trim (3000 m, 150 m/s, level, clean), computed once per process."""
     if "t" not in _TRIM:
-        from models.b747.aircraft import make_aircraft
+        from ..aircraft import make_aircraft
 
         ac = make_aircraft()
         _TRIM["ac"], _TRIM["t"] = ac, trim(ac, ALT0, V0)
@@ -60,7 +60,7 @@ def b747_trim():
 def operating_inputs(tr) -> dict[str, float]:
     """The controller inputs that say where it flies: the trim operating point, healthy damage estimates (passive
     fault tolerance: the controller does not know the damage), the speed and course commands."""
-    from models.b747.model import PARAMS
+    from ..model import PARAMS
 
     d = {f"est_{n}": 1.0 for n in PARAMS}
     d.update(throttle_trim=float(tr.u[0]), alpha_trim=float(tr.x[1]), elevator_trim=float(tr.u[1]),
@@ -74,7 +74,7 @@ SURFACES = ("elevator", "aileron", "rudder")  # the inputs an unqualified --actu
 def plant_operating_point(plant: Any = None):
     """The operating point a plant flies at the seed's trim condition: the plant's own trim (a factory with
     ``trim``, e.g. JSBSim's) or the generated model's."""
-    from ..plants import plant_factory
+    from ftgc_codegen.plants import plant_factory
 
     factory = plant_factory(plant)
     if factory is not None and hasattr(factory, "trim"):
@@ -94,7 +94,7 @@ def fly(duration_s: float, commands: Callable[[float, dict], None] | None = None
     its own trim starts there and gives it to the controller as the operating point, and x0 is then read as the
     generated model's trim plus a deviation (x0 - its trim) carried over;
     closed_loop_kw: passed to ftgc_codegen.closed_loop.fly (sensors, actuators, perturb, configure)."""
-    from ..plants import plant_factory
+    from ftgc_codegen.plants import plant_factory
 
     ac, tr = b747_trim()
     ctrl = load_controller("b747")
@@ -237,7 +237,7 @@ def _hold(duration_s: float = 60.0, damage: str = "", disturbances: Any = None, 
     (issue "Airworthy flight"). Without disturbances it flies an alpha jump of +2 deg at 5 s; --perturb gives
     others (e.g. 'q=3degps@5'). The oscillation figure is q's peak-to-peak over the last 20 s."""
     if disturbances is None or disturbances.is_empty:
-        from ..environment import spec_from_mapping
+        from ftgc_codegen.environment import spec_from_mapping
 
         disturbances = spec_from_mapping({"perturb": HOLD_PERTURB})
     r = fly(duration_s, None, damage=damage, disturbances=disturbances, plant=plant)

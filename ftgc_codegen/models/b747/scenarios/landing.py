@@ -13,9 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from .b747 import ALT0, V0, actuator_metrics, b747_trim, flight_path_series, fly
-from .base import Scenario, SimResult, register
-from .flight_metrics import running_trim
+from ftgc_codegen.scenarios.base import Scenario, SimResult, register
+from ftgc_codegen.scenarios.flight_metrics import running_trim
+
+from .flights import ALT0, V0, actuator_metrics, b747_trim, flight_path_series, fly
 
 TCH_M = 15.0  # threshold crossing height of the glide path (50 ft)
 TOUCHDOWN_ZONE_M = (150.0, 900.0)  # past the threshold
@@ -215,7 +216,7 @@ TRIM_TAU_S = 20.0
 
 
 def _cas(V: float, h: float) -> float:
-    from ..aircraft.atmosphere import tas_to_eas
+    from ftgc_codegen.aircraft.atmosphere import tas_to_eas
 
     return float(tas_to_eas(V, h))  # EAS ~ CAS below M 0.3 (no compressibility correction)
 
@@ -247,7 +248,7 @@ class LandingSchedule:
         self.trim_log: list[tuple[float, float]] = []  # (t, elevator trim given to the controller [rad])
 
     def _trim(self, h: float, V: float) -> None:
-        from ..aircraft.trim import trim
+        from ftgc_codegen.aircraft.trim import trim
 
         if self.plant_trim is not None:
             tr = self.plant_trim(max(h, 50.0), V, math.radians(LANDING_GAMMA_DEG), self.flaps, self.gear, self.sb)
@@ -301,7 +302,7 @@ def _landing(duration_s: float = 900.0, damage: str = APPROACH_DAMAGE, disturban
     FC1's lift coefficient at the model's weight), configuring on the way (flaps by placard, gear with flaps 20,
     speedbrake stowed before flaps 20), with the seed's damage (elevator 50 %, aileron and rudder 20 % effectiveness
     loss, 20 % thrust loss), flared and landed in the touchdown zone."""
-    from ..plants import plant_factory
+    from ftgc_codegen.plants import plant_factory
 
     ac, tr = b747_trim()
     sched = LandingSchedule(ac, 0.02, trim=getattr(plant_factory(plant), "trim", None))
