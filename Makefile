@@ -4,7 +4,7 @@ VENV   ?= .venv
 BIN     = $(VENV)/bin
 STAMP   = $(VENV)/.installed
 
-.PHONY: setup run test test-all lint build check-generated check bench clean
+.PHONY: setup run test test-all test-wheel lint build check-generated check bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,15 +20,19 @@ run: setup
 	$(BIN)/ftgc-gen sim b747-approach --out out/b747-approach
 
 test: setup
-	$(BIN)/ruff check ftgc_codegen models tests
+	$(BIN)/ruff check ftgc_codegen tests
 	$(BIN)/ftgc-gen build --check
 	$(BIN)/pytest -q
 
 test-all: setup
 	$(BIN)/pytest -q -m "slow or not slow"
 
+# Installable (issue 15 item 8): build the wheel, install it into a fresh venv, run the tutorial outside the checkout.
+test-wheel: setup
+	$(BIN)/pytest -q -m slow tests/core/test_wheel.py
+
 lint: setup
-	$(BIN)/ruff check ftgc_codegen models tests
+	$(BIN)/ruff check ftgc_codegen tests
 
 build: setup
 	$(BIN)/ftgc-gen build

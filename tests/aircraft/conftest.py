@@ -15,7 +15,7 @@ SHARED = Path(os.environ.get("FTGC_SHARED_DATA", Path(__file__).resolve().parent
 
 @pytest.fixture(scope="session")
 def b747():
-    from models.b747.aircraft import make_aircraft
+    from ftgc_codegen.models.b747.aircraft import make_aircraft
 
     return make_aircraft()
 
@@ -32,7 +32,7 @@ def b747_trim(b747, b747_f):
 
 @pytest.fixture(scope="session")
 def uav():
-    from models.uav.aircraft import make_aircraft
+    from ftgc_codegen.models.uav.aircraft import make_aircraft
 
     return make_aircraft()
 

@@ -11,7 +11,7 @@ import pytest
 from ftgc_codegen.aircraft.linearize import linearize, modes_at
 from ftgc_codegen.aircraft.simulate import simulate_ivp
 from ftgc_codegen.aircraft.trim import trim
-from models.b747.aircraft import DATA_FILE, FT, fc_condition
+from ftgc_codegen.models.b747.aircraft import DATA_FILE, FT, fc_condition
 
 DEG = math.pi / 180
 SEED_TRIM = {"alpha_deg": 5.36, "theta_deg": 5.36, "throttle": 0.19, "elevator_deg": -0.854, "aileron_deg": 0.0936}

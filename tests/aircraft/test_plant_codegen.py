@@ -7,8 +7,8 @@ from scipy.integrate import solve_ivp
 from ftgc_codegen.aircraft.rigid_body import dynamics
 from ftgc_codegen.aircraft.trim import trim
 from ftgc_codegen.build import build
+from ftgc_codegen.models.b747.aircraft import make_aircraft
 from ftgc_codegen.runtime import load_plant
-from models.b747.aircraft import make_aircraft
 
 
 @pytest.fixture(scope="module")

@@ -16,9 +16,9 @@ from ftgc_codegen.build import build, include_flags
 from ftgc_codegen.envelope import variables
 from ftgc_codegen.factor import augment, factorise, weights
 from ftgc_codegen.manifest import read_manifest
+from ftgc_codegen.models.b747.scenarios.flights import _doublet, fly
 from ftgc_codegen.registry import load_model
 from ftgc_codegen.runtime import load_controller
-from ftgc_codegen.scenarios.b747 import _doublet, fly
 
 DEG = np.pi / 180
 
@@ -41,7 +41,7 @@ def test_each_loop_gain_equals_lqr_at_trim(setup):
     """At the 3000 m / 150 m/s trim, one controller step from cold: every loop's C gain equals scipy's CARE gain
     and python-control's lqr on the same frozen (A, B, Q, R), to 1e-8 relative."""
     m, ctrl, tr = setup
-    from models.b747.model import INPUTS
+    from ftgc_codegen.models.b747.model import INPUTS
 
     x = np.array(tr.x)
     gamma, chi, mu = (float(v) for v in flight_path_angles(x))
@@ -164,7 +164,7 @@ def test_servo_integrators_hold_while_saturated(setup, tmp_path):
     the workspace after every step of a command sequence that saturates the inner and outer loops (states held
     at trim, so the errors persist), against this rule computed in numpy; both cases must occur."""
     m, _, tr = setup
-    from models.b747.model import INPUTS
+    from ftgc_codegen.models.b747.model import INPUTS
 
     lib, off = _probe("b747", tmp_path)
     lib.b747_ws_size.restype = ctypes.c_long

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-PARTS = ("ftgc_codegen", "models", "templates", "generated", "docs", "pyproject.toml")
+PARTS = ("ftgc_codegen", "docs", "tests", "pyproject.toml")  # tests: the copy is a checkout (paths.CHECKOUT)
 
 
 def make_copy(dest: Path) -> Path:
@@ -60,7 +60,7 @@ def define():
 
 
 def add_model(root: Path, name: str, source: str) -> None:
-    d = root / "models" / name
+    d = root / "ftgc_codegen" / "models" / name
     d.mkdir(parents=True, exist_ok=True)
     (d / "__init__.py").write_text("")
     (d / "model.py").write_text(source)

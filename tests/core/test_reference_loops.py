@@ -87,7 +87,7 @@ def test_scalar_closed_loop_cost_equals_the_value_function(controller):
 
 def test_servo_tracks_exactly_and_z_cancels_the_bias(controller):
     """Integral action: theta -> theta_ref exactly; equilibrium u = (w2 sin(theta_ref) - d) / b."""
-    from models.ref_servo.model import W2, B, C
+    from ftgc_codegen.models.ref_servo.model import W2, B, C
 
     ctrl = controller("ref_servo")
     ctrl.reset()

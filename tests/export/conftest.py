@@ -12,7 +12,7 @@ CONTROLLER_MODELS = [m for m in model_names() if load_model(m).controller is not
 def model_param(m: str):
     if m != "gtm":
         return m
-    from models.gtm.data import find_path
+    from ftgc_codegen.models.gtm.data import find_path
 
     return pytest.param(m, marks=[pytest.mark.gtm, pytest.mark.skipif(find_path() is None,
                                                                        reason="NASA GTM database not found")])

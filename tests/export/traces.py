@@ -31,7 +31,7 @@ def _reference(model: str, n: int) -> tuple[list[str], np.ndarray]:
 
 
 def _uav(model: str, n: int) -> tuple[list[str], np.ndarray]:
-    from models.uav.model import TRAJ_DEFAULTS, TRIM
+    from ftgc_codegen.models.uav.model import TRAJ_DEFAULTS, TRIM
 
     ctrl, plant = load_controller(model), load_plant("uav")
     x = np.zeros(12)
@@ -48,8 +48,8 @@ def _uav(model: str, n: int) -> tuple[list[str], np.ndarray]:
 
 def _b747(n: int) -> tuple[list[str], np.ndarray]:
     from ftgc_codegen.aircraft.trim import trim
-    from ftgc_codegen.scenarios.b747_landing import APPROACH
-    from models.b747.aircraft import make_aircraft
+    from ftgc_codegen.models.b747.aircraft import make_aircraft
+    from ftgc_codegen.models.b747.scenarios.landing import APPROACH
 
     ac = make_aircraft()
     tr = trim(ac, 3000.0, 150.0)
@@ -75,8 +75,8 @@ def _b747(n: int) -> tuple[list[str], np.ndarray]:
 
 
 def _gtm(n: int) -> tuple[list[str], np.ndarray]:
-    from ftgc_codegen.scenarios.gtm import GAMMA, controller_inputs, setup
-    from models.gtm.model import ADAPT
+    from ftgc_codegen.models.gtm.model import ADAPT
+    from ftgc_codegen.models.gtm.scenarios import GAMMA, controller_inputs, setup
 
     s = setup()
     ctrl = load_controller("gtm")

@@ -82,7 +82,7 @@ def test_seed_approach_is_airworthy():
     """b747-approach (seed Fig. 4.26-4.30) by the seed's text: airspeed within +-2 m/s of its command after 30 s,
     throttle off its limits >= 95 % of the time, elevator within +-3 deg of its running trim from 60 s to the
     flare, every surface rate-saturated <= 1 % of the time, no position saturation in the flare."""
-    from ftgc_codegen.scenarios.b747_landing import _approach
+    from ftgc_codegen.models.b747.scenarios.landing import _approach
 
     m = _approach().metrics
     assert m["airspeed_max_error_after_30s_mps"] <= 2.0
@@ -98,7 +98,7 @@ def test_real_landing_touches_down_in_the_zone():
     """b747-landing: decelerated and configured from 3000 m / 150 m/s clean to the landing configuration, with the
     seed's damage: touchdown 150-900 m past the threshold, sink <= 1.5 m/s, lateral <= 3 m, no placard exceeded,
     the same actuator criteria as the approach."""
-    from ftgc_codegen.scenarios.b747_landing import _landing
+    from ftgc_codegen.models.b747.scenarios.landing import _landing
 
     m = _landing().metrics
     assert m["touchdown_in_zone"], m["touchdown_past_threshold_m"]

@@ -78,7 +78,7 @@ def test_configured_b747_reproduces_cr2144_fc1_fc2():
     report's own non-dimensional Tables IX-1/IX-2 (CL, CD, CL_alpha, Cm_alpha, Cm_de; the lateral set of FC2), and
     the model trimmed at FC1's condition in the landing configuration flies FC1's alpha."""
     from ftgc_codegen.aircraft.trim import trim
-    from models.b747.aircraft import make_aircraft
+    from ftgc_codegen.models.b747.aircraft import make_aircraft
 
     ac = make_aircraft()
     cf = ac.data["configurations"]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from models.gtm.data import HOW_TO_GET, find_path
+from ftgc_codegen.models.gtm.data import HOW_TO_GET, find_path
 
 GTM_PATH = find_path()
 skip_no_gtm = pytest.mark.skipif(GTM_PATH is None, reason=f"NASA GTM database not found: {HOW_TO_GET}")

@@ -139,7 +139,7 @@ def ref() -> Reference:
 def model():
     import casadi as ca
 
-    from models.gtm import aero
+    from ftgc_codegen.models.gtm import aero
 
     return aero.aero_function(), ca.DM(aero.table_vector())  # DM once: numpy->DM per call costs ~12 ms
 
@@ -184,7 +184,7 @@ def test_casadi_equals_numpy_reference(ref: Reference, model) -> None:
 
 def test_table_vector_is_parametric(model) -> None:
     """The Function takes the tables as an input: changing the vector changes the output (nothing baked in)."""
-    from models.gtm import aero
+    from ftgc_codegen.models.gtm import aero
 
     fn, vec = model
     blank = np.array(vec).ravel()

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from gtm_skip import needs_gtm
 
-from models.gtm import aero
-from models.gtm.aircraft import make_aircraft
-from models.gtm.mass import load_params, mass_props
+from ftgc_codegen.models.gtm import aero
+from ftgc_codegen.models.gtm.aircraft import make_aircraft
+from ftgc_codegen.models.gtm.mass import load_params, mass_props
 
 pytestmark = needs_gtm
 P = load_params()
@@ -162,7 +162,7 @@ def test_trim_neighbourhood_is_plausible(ac, fm) -> None:
 
 
 def test_atmosphere_matches_local_layer1() -> None:
-    from models.gtm.engine import _isa_local, isa_troposphere
+    from ftgc_codegen.models.gtm.engine import _isa_local, isa_troposphere
 
     h = ca.SX.sym("h")
     f = ca.Function("a", [h], [*isa_troposphere(h), *_isa_local(h)])

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from gtm_skip import skip_no_gtm
 
-from models.gtm import aero
-from models.gtm.mass import FT, LBM, SLUG_FT2, inertia_tensor, mass_props
+from ftgc_codegen.models.gtm import aero
+from ftgc_codegen.models.gtm.mass import FT, LBM, SLUG_FT2, inertia_tensor, mass_props
 
 W0, CG0 = 57.75, np.array([-4.74747447, -0.0118, -0.9761])
 I0 = np.array([1.221, 4.655, 5.587, 0.274, 0.0, 0.006])
@@ -44,7 +44,7 @@ def test_case6_si_and_tensor() -> None:
 
 @pytest.mark.parametrize("case", range(7))
 def test_symbolic_mass_matches_table(case: int) -> None:
-    from models.gtm.aircraft import make_aircraft
+    from ftgc_codegen.models.gtm.aircraft import make_aircraft
 
     ac = make_aircraft(tables=np.zeros(aero.N_TABLES))
     p = ca.SX.sym("p", 2)

@@ -15,7 +15,7 @@ import pytest
 from gtm_skip import GTM_PATH, skip_no_gtm
 
 from ftgc_codegen.errors import DataFileError, FtgcError
-from models.gtm import data
+from ftgc_codegen.models.gtm import data
 
 EXPECTED = "7f34845a54bcecdd788f91226b6be6b386612b3cb691a42538854b4c49466f5c"
 

@@ -25,9 +25,9 @@ from ftgc_codegen.aircraft.linearize import linearize, modes_at
 from ftgc_codegen.aircraft.simulate import rk4_step, simulate_ivp, simulate_rk4
 from ftgc_codegen.aircraft.trim import TrimResult, trim, trim_nelder_mead
 from ftgc_codegen.errors import ModelDefinitionError
-from models.gtm.aircraft import KT, make_aircraft
-from models.gtm.locus import level_locus, plot_locus
-from models.gtm.mass import FT
+from ftgc_codegen.models.gtm.aircraft import KT, make_aircraft
+from ftgc_codegen.models.gtm.locus import level_locus, plot_locus
+from ftgc_codegen.models.gtm.mass import FT
 
 DEG = math.pi / 180.0
 ROOT = Path(__file__).resolve().parents[2]

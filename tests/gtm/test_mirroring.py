@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from gtm_skip import needs_gtm
 
-from models.gtm import aero
+from ftgc_codegen.models.gtm import aero
 
 pytestmark = needs_gtm
 MIR = np.array([1, -1, 1, -1, 1, -1.0])

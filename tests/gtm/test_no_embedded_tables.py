@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from gtm_skip import needs_gtm
 
-from models.gtm import data
+from ftgc_codegen.models.gtm import data
 
 pytestmark = needs_gtm
 ROOT = Path(__file__).resolve().parents[2]
@@ -82,7 +82,7 @@ class _Matcher:
 
 
 def _generated_gtm_c(tmp_path: Path) -> Path:
-    from models.gtm import aero
+    from ftgc_codegen.models.gtm import aero
 
     f = aero.aero_function()
     out = tmp_path / "gtm_aero_codegen.c"
@@ -90,7 +90,7 @@ def _generated_gtm_c(tmp_path: Path) -> Path:
     cg.add(f)
     cg.add(f.jacobian())
     try:  # the whole plant f(x, u, p, tables) when the shared rigid-body equations are there
-        from models.gtm.aircraft import make_aircraft
+        from ftgc_codegen.models.gtm.aircraft import make_aircraft
 
         cg.add(make_aircraft(np.zeros(aero.N_TABLES)).plant_function())
     except ImportError:

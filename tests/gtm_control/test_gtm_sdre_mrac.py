@@ -13,7 +13,7 @@ import scipy.linalg as sl
 
 from ftgc_codegen.errors import DataFileError
 from ftgc_codegen.factor import augment, factorise, weights
-from models.gtm.data import HOW_TO_GET, find_path
+from ftgc_codegen.models.gtm.data import HOW_TO_GET, find_path
 
 DEG = np.pi / 180.0
 needs_gtm = pytest.mark.skipif(find_path() is None, reason=f"NASA GTM database not found: {HOW_TO_GET}")
@@ -35,7 +35,7 @@ def setup(G):
 
 @pytest.fixture(scope="module")
 def model():
-    from models.gtm.model import define
+    from ftgc_codegen.models.gtm.model import define
 
     return define()
 
@@ -52,7 +52,7 @@ def _lqr(Aa: np.ndarray, Ba: np.ndarray, Qa: np.ndarray, R: np.ndarray) -> np.nd
 
 
 def _inputs(G, s, ctrl, x: np.ndarray) -> np.ndarray:
-    from models.gtm.model import MEASURED
+    from ftgc_codegen.models.gtm.model import MEASURED
 
     v = G.controller_inputs(s, ctrl.input_names)
     idx = {n: k for k, n in enumerate(ctrl.input_names)}
@@ -63,7 +63,7 @@ def _inputs(G, s, ctrl, x: np.ndarray) -> np.ndarray:
 
 def _theta(ctrl, inp: np.ndarray) -> list[float]:
     """The sp loop's parameters from the controller inputs (the glue of models/gtm/model.py)."""
-    from models.gtm.design import DESIGN_PARAMS
+    from ftgc_codegen.models.gtm.design import DESIGN_PARAMS
 
     idx = {n: k for k, n in enumerate(ctrl.input_names)}
     return [float(inp[idx[n]]) for n in DESIGN_PARAMS]
@@ -157,8 +157,8 @@ def test_gamma_zero_is_the_baseline_sdre(G, setup, model) -> None:
 # --- the state-dependent Lyapunov equation (eq. 5.17) -----------------------------------------------------------------
 @needs_gtm
 def test_lyapunov_solution_matches_scipy_at_frozen_points(setup, model, G) -> None:
-    from models.gtm import mrac
-    from models.gtm.model import Q_REF
+    from ftgc_codegen.models.gtm import mrac
+    from ftgc_codegen.models.gtm.model import Q_REF
 
     sp = model.loop("sp")
     fn = _sdc_fn(sp)
@@ -257,8 +257,8 @@ def test_envelope_contains_design_coefficients(setup, model) -> None:
     """The loops' envelope (round numbers in model.py) holds the design coefficients of the healthy aircraft and of
     damage case 6 at their alpha = 3 deg trims, so `ftgc-gen check gtm` covers both."""
     from ftgc_codegen.aircraft.trim import trim
-    from models.gtm.aircraft import KT
-    from models.gtm.design import design_values
+    from ftgc_codegen.models.gtm.aircraft import KT
+    from ftgc_codegen.models.gtm.design import design_values
 
     ac = setup.ac
     env = model.loop("sp").envelope.ranges

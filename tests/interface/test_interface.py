@@ -94,7 +94,7 @@ def test_bad_declarations_are_refused(change, message):
 
 
 def test_plant_declarations_must_agree_with_the_aircraft():
-    from models.b747.signals import SIGNALS
+    from ftgc_codegen.models.b747.signals import SIGNALS
 
     m = load_model("b747")
     bad_unit = [dataclasses.replace(SIGNALS.plant_inputs[0], unit="rad"), *SIGNALS.plant_inputs[1:]]
@@ -146,11 +146,11 @@ def test_declared_surface_conventions_are_the_aircraft_s_own(model, alt, speed):
 
 @pytest.mark.gtm
 def test_declared_gtm_surface_conventions_on_nasa_tables():
-    from models.gtm.data import find_path
+    from ftgc_codegen.models.gtm.data import find_path
 
     if find_path() is None:
         pytest.skip("NASA GTM database not found")
-    from ftgc_codegen.scenarios.gtm import setup
+    from ftgc_codegen.models.gtm.scenarios import setup
 
     s = setup()
     J = _jacobian(s.ac, s.trim.x, s.trim.u, [0.0, 0.0], [s.ac.table_dm()])

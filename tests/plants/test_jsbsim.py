@@ -17,7 +17,7 @@ DEG = math.pi / 180.0
 
 @pytest.fixture(scope="module")
 def b747():
-    from models.b747.aircraft import make_aircraft
+    from ftgc_codegen.models.b747.aircraft import make_aircraft
 
     return make_aircraft()
 
@@ -121,7 +121,7 @@ def test_thrust_map_against_jsbsim_in_trimmed_flight(trim_point):
 
 def test_trim_differs_from_cr2144_as_expected(trim_point):
     """JSBSim's B747 (a 747-400 guess, 551 098 lb) trims at 3000 m, 150 m/s about 1.6 deg below CR-2144's alpha."""
-    from ftgc_codegen.scenarios.b747 import b747_trim
+    from ftgc_codegen.models.b747.scenarios.flights import b747_trim
 
     own = b747_trim()[1]
     d_alpha = math.degrees(own.x[1] - trim_point.x[1])

@@ -30,9 +30,9 @@ def _ci(tmp_path: Path, fail: str) -> tuple[int, list[str]]:
 
 
 def test_ci_runs_test_check_and_sanitize_and_stops_at_the_first_failure(tmp_path: Path) -> None:
-    assert _ci(tmp_path / "ok", fail="-") == (0, ["test", "check", "sanitize"])
+    assert _ci(tmp_path / "ok", fail="-") == (0, ["test", "test-wheel", "check", "sanitize"])
     rc, ran = _ci(tmp_path / "bad", fail="check")
-    assert rc != 0 and ran == ["test", "check"]
+    assert rc != 0 and ran == ["test", "test-wheel", "check"]
 
 
 def test_the_make_targets_run_the_gates_in_order(tmp_path: Path) -> None:
@@ -44,7 +44,7 @@ def test_the_make_targets_run_the_gates_in_order(tmp_path: Path) -> None:
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stderr
     plan = [ln.replace(f"{venv}/bin/", "") for ln in p.stdout.splitlines() if ln.startswith(str(venv))]
-    assert plan == ["ruff check ftgc_codegen models tests", "ftgc-gen build --check", "pytest -q", "ftgc-gen check",
+    assert plan == ["ruff check ftgc_codegen tests", "ftgc-gen build --check", "pytest -q", "ftgc-gen check",
                     "python -m ftgc_codegen.fuzz werror", "python -m ftgc_codegen.fuzz sanitize"], plan
 
 

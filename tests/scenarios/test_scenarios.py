@@ -30,7 +30,7 @@ def _sim(name: str, out: Path, *extra: str) -> dict:
 
 
 def _gtm_data_missing() -> str | None:
-    from models.gtm.data import find_path
+    from ftgc_codegen.models.gtm.data import find_path
 
     return None if find_path() is not None else ("NASA's GTM database not found: set FTGC_GTM_DATA to "
                                                   "T2_polynomial_aerodatabase.mat (github.com/nasa/GTM_DesignSim)")

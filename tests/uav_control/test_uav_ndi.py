@@ -6,9 +6,9 @@ import casadi as ca
 import numpy as np
 
 from ftgc_codegen.aircraft import rigid_body as rb
-from models.uav.aircraft import UAV
-from models.uav.model import TRAJ_DEFAULTS, TRAJ_INPUTS, TRIM, approach_trajectory
-from models.uav_ndi.ndi_model import NdiController, ndi_law
+from ftgc_codegen.models.uav.aircraft import UAV
+from ftgc_codegen.models.uav.model import TRAJ_DEFAULTS, TRAJ_INPUTS, TRIM, approach_trajectory
+from ftgc_codegen.models.uav_ndi.ndi_model import NdiController, ndi_law
 
 
 def test_inverted_pitch_dynamics_follow_the_pseudo_control() -> None:

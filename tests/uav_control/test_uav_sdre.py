@@ -12,9 +12,9 @@ import pytest
 import scipy.linalg as sl
 
 from ftgc_codegen.factor import augment, factorise, weights
+from ftgc_codegen.models.uav.aircraft import UAV
+from ftgc_codegen.models.uav.model import TRAJ_DEFAULTS, TRAJ_INPUTS, TRIM, trim_point
 from ftgc_codegen.registry import load_model
-from models.uav.aircraft import UAV
-from models.uav.model import TRAJ_DEFAULTS, TRAJ_INPUTS, TRIM, trim_point
 
 ROOT = __import__("pathlib").Path(__file__).resolve().parents[2]
 
