@@ -237,7 +237,7 @@ def _checked_manifest(model: str, allow_stale: bool) -> dict:
     doc = read_manifest(folder)
     verify_files(folder, doc)
     if not allow_stale and doc["source_hash"] != input_hash(model):
-        raise ManifestMismatch(f"{folder} is stale: models/{model}, the templates or the generator changed "
+        raise ManifestMismatch(f"generated/{model} is stale: models/{model}, templates/ or the generator changed "
                                f"since it was generated; run `ftgc-gen build {model}`")
     return doc
 

@@ -58,11 +58,9 @@ def _model_of(module: str) -> str | None:
 
 
 def register(s: Scenario) -> Scenario:
-    if not s.models:
+    if not s.models:  # registered from a model's folder: that model (elsewhere: none unless declared)
         m = _model_of(getattr(s.run, "__module__", "") or "")
-        if m is None:
-            raise FtgcError(f"scenario {s.name!r} declares no models (Scenario(models=(...)))")
-        s.models = (m,)
+        s.models = (m,) if m is not None else ()
     SCENARIOS[s.name] = s
     return s
 

@@ -85,7 +85,7 @@ def test_build_reads_recorded_blend_weights_and_check_verifies_them(tmp_path):
     """Generation runs no search: without a record it stops with the command that makes one; a record a fresh
     search beats fails `check`; `check --optimise-blend` rewrites it and build then uses it."""
     root = make_copy(tmp_path)
-    record = root / "models" / "ref_blend" / "blend.json"
+    record = root / "ftgc_codegen" / "models" / "ref_blend" / "blend.json"
     good = record.read_text()
     record.unlink()
     p = run_cli(root, "build", "--force", "ref_blend")

@@ -84,7 +84,7 @@ def repo(tmp_path):
 
 def test_build_check_fails_after_a_model_change_and_passes_after_rebuild(repo):
     assert run_cli(repo, "build", "--check", "ref_servo").returncode == 0
-    mf = repo / "models" / "ref_servo" / "model.py"
+    mf = repo / "ftgc_codegen" / "models" / "ref_servo" / "model.py"
     mf.write_text(mf.read_text().replace("W2, C, B = 4.0, 0.5, 2.0", "W2, C, B = 4.0, 0.6, 2.0"))
     p = run_cli(repo, "build", "--check", "ref_servo")
     assert p.returncode == 1
@@ -95,7 +95,7 @@ def test_build_check_fails_after_a_model_change_and_passes_after_rebuild(repo):
 
 
 def test_hand_edited_generated_file_is_refused(repo):
-    c = repo / "generated" / "ref_scalar" / "ref_scalar_controller.c"
+    c = repo / "ftgc_codegen" / "generated" / "ref_scalar" / "ref_scalar_controller.c"
     c.write_text(c.read_text().replace("acc -= ", "acc += "))
     from ftgc_codegen import manifest
 
@@ -109,7 +109,7 @@ def test_hand_edited_generated_file_is_refused(repo):
 def test_library_from_other_sources_is_refused(repo):
     assert run_cli(repo, "build", "ref_scalar").returncode == 0
     old = next((repo / "build" / "ref_scalar").glob("*.so"))
-    mf = repo / "models" / "ref_scalar" / "model.py"
+    mf = repo / "ftgc_codegen" / "models" / "ref_scalar" / "model.py"
     mf.write_text(mf.read_text().replace("Q_WEIGHT = 1.0", "Q_WEIGHT = 2.0"))
     assert run_cli(repo, "build", "ref_scalar").returncode == 0
     new = [p for p in (repo / "build" / "ref_scalar").glob("*.so") if p != old]
@@ -125,7 +125,7 @@ def test_library_from_other_sources_is_refused(repo):
 
 
 def test_stale_generated_folder_is_refused_at_load(repo):
-    mf = repo / "models" / "ref_scalar" / "model.py"
+    mf = repo / "ftgc_codegen" / "models" / "ref_scalar" / "model.py"
     mf.write_text(mf.read_text().replace("R_WEIGHT = 1.0", "R_WEIGHT = 3.0"))
     import os
     import sys

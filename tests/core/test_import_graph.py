@@ -1,4 +1,5 @@
-"""The import graph of the repository's Python (ftgc_codegen/, models/) has no circles.
+"""The import graph of the repository's Python (ftgc_codegen/, with the shipped models) has no circles, and the
+toolchain imports no model (the one-way boundary: only ftgc_codegen/models/ imports ftgc_codegen.models).
 
 Read with ast, every import counts: at module level, inside functions and under TYPE_CHECKING (a circle that
 is only hidden by a late import is still a circle). A resolver of its own, independent of manifest.py's.
@@ -10,7 +11,7 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-PACKAGES = ("ftgc_codegen", "models")
+PACKAGES = ("ftgc_codegen",)  # the shipped models live inside it (ftgc_codegen/models/)
 
 
 def _module_name(path: Path) -> str:
@@ -94,3 +95,13 @@ def test_the_graph_sees_late_imports() -> None:
 
 def test_no_import_circles() -> None:
     assert _circles(_edges(_modules())) == []
+
+
+def test_the_toolchain_imports_no_model() -> None:
+    """One-way boundary: outside ftgc_codegen/models/, no module imports a model (models are found by folder)."""
+    g = _edges(_modules())
+    shipped = "ftgc_codegen.models"
+    bad = sorted((m, t) for m, ts in g.items() if not (m == shipped or m.startswith(shipped + "."))
+                 for t in ts if t == shipped or t.startswith(shipped + "."))
+    assert bad == []
+    assert any(t.startswith("ftgc_codegen.scenarios") for t in g["ftgc_codegen.models.b747.scenarios.flights"])

@@ -75,23 +75,23 @@ def test_editing_the_aircraft_library_marks_the_models_that_use_it_stale(repo: P
 
 
 def test_editing_a_model_data_file_marks_it_and_its_dependants_stale(repo: Path) -> None:
-    assert _stale_after(repo, "models/uav/data.json") == {"uav", "uav_ndi"}
+    assert _stale_after(repo, "ftgc_codegen/models/uav/data.json") == {"uav", "uav_ndi"}
 
 
 def test_editing_the_solver_or_a_template_marks_every_model_stale(repo: Path) -> None:
     assert _stale_after(repo, "ftgc_codegen/c/ftgc_riccati.c") == set(MODELS)
-    assert _stale_after(repo, "templates/riccati.c.j2") == set(MODELS)
+    assert _stale_after(repo, "ftgc_codegen/templates/riccati.c.j2") == set(MODELS)
 
 
 def test_files_that_do_not_shape_generated_code_are_not_inputs(repo: Path) -> None:
     assert _stale_after(repo, "ftgc_codegen/runtime.py") == set()
     assert _stale_after(repo, "ftgc_codegen/checks.py") == set()  # build reads recorded blend weights
-    assert _stale_after(repo, "models/gtm/README.md") == set()
+    assert _stale_after(repo, "ftgc_codegen/models/gtm/README.md") == set()
 
 
 def test_manifest_records_the_inputs_and_says_what_changed() -> None:
     doc = manifest.read_manifest(paths.GENERATED / "b747")
-    assert "ftgc_codegen/guidance.py" in doc["inputs"] and "models/b747/data.json" in doc["inputs"]
+    assert "ftgc_codegen/guidance.py" in doc["inputs"] and "ftgc_codegen/models/b747/data.json" in doc["inputs"]
     assert manifest.input_hash("b747", doc["inputs"]) == doc["source_hash"]
     edited = dict(doc, inputs=dict(doc["inputs"], **{"ftgc_codegen/guidance.py": "0" * 64}))
     assert manifest.changed_inputs("b747", edited) == ["ftgc_codegen/guidance.py"]

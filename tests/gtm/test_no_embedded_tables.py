@@ -20,7 +20,7 @@ from ftgc_codegen.models.gtm import data
 
 pytestmark = needs_gtm
 ROOT = Path(__file__).resolve().parents[2]
-SCAN_DIRS = ("models", "ftgc_codegen", "generated", "templates")
+SCAN_DIRS = ("ftgc_codegen",)  # the shipped models, generated code and templates live inside it
 SKIP_PARTS = {"__pycache__", ".venv", "build", ".git"}
 FLOAT = re.compile(r"(?<![\w.])[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
 MIN_SIG_EXACT = 7  # a literal that is exactly a table value (e.g. the 7-digit damage increments)

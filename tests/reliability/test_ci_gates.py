@@ -54,7 +54,7 @@ def repo(tmp_path: Path) -> Path:
 
 
 def test_build_check_over_all_models_names_a_corrupted_generated_file(repo: Path) -> None:
-    c = repo / "generated" / "ref_blend" / "ref_blend_coupled_riccati.c"
+    c = repo / "ftgc_codegen" / "generated" / "ref_blend" / "ref_blend_coupled_riccati.c"
     raw = bytearray(c.read_bytes())
     raw[len(raw) // 2] ^= 0x01  # one flipped bit, as a bad checkout or disk would leave it
     c.write_bytes(bytes(raw))
@@ -64,7 +64,7 @@ def test_build_check_over_all_models_names_a_corrupted_generated_file(repo: Path
 
 
 def test_build_check_over_all_models_names_a_stale_model(repo: Path) -> None:
-    mf = repo / "models" / "ref_scalar" / "model.py"
+    mf = repo / "ftgc_codegen" / "models" / "ref_scalar" / "model.py"
     mf.write_text(mf.read_text().replace("R_WEIGHT = 1.0", "R_WEIGHT = 2.0"))
     p = run_cli(repo, "build", "--check")
     assert p.returncode == 1 and "Traceback" not in p.stderr

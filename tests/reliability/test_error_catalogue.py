@@ -130,7 +130,7 @@ def _py(root: Path, code: str) -> str:
 def _loop_row(key: str) -> Callable[[Path, Path], str]:
     def run(root: Path, tmp: Path) -> str:
         name = "bad_" + key.replace("-", "_")
-        d = root / "models" / name
+        d = root / "ftgc_codegen" / "models" / name
         d.mkdir(parents=True, exist_ok=True)
         (d / "__init__.py").write_text("")
         (d / "model.py").write_text(MODEL_SRC.format(args=LOOP_ROWS[key], name=name))
@@ -157,7 +157,7 @@ def _fresh_copy(tmp: Path) -> Path:
 
 def _gen_hand_edit(root: Path, tmp: Path) -> str:
     r = _fresh_copy(tmp)
-    c = r / "generated" / "ref_scalar" / "ref_scalar_controller.c"
+    c = r / "ftgc_codegen" / "generated" / "ref_scalar" / "ref_scalar_controller.c"
     c.write_text(c.read_text().replace("acc -= ", "acc += "))
     line = _one_line(_cli(r, ("build", "--check", "ref_scalar")))
     return line.replace(str(r), "{ROOT}")
@@ -165,26 +165,26 @@ def _gen_hand_edit(root: Path, tmp: Path) -> str:
 
 def _gen_manifest_corrupt(root: Path, tmp: Path) -> str:
     r = _fresh_copy(tmp)
-    (r / "generated" / "ref_scalar" / "manifest.json").write_text('{"files": ')
+    (r / "ftgc_codegen" / "generated" / "ref_scalar" / "manifest.json").write_text('{"files": ')
     return _one_line(_cli(r, ("build", "--check", "ref_scalar"))).replace(str(r), "{ROOT}")
 
 
 def _gen_file_missing(root: Path, tmp: Path) -> str:
     r = _fresh_copy(tmp)
-    (r / "generated" / "ref_scalar" / "ref_scalar_cubic_riccati.c").unlink()
+    (r / "ftgc_codegen" / "generated" / "ref_scalar" / "ref_scalar_cubic_riccati.c").unlink()
     return _one_line(_cli(r, ("build", "--check", "ref_scalar"))).replace(str(r), "{ROOT}")
 
 
 def _gen_stale_model(root: Path, tmp: Path) -> str:
     r = _fresh_copy(tmp)
-    mf = r / "models" / "ref_servo" / "model.py"
+    mf = r / "ftgc_codegen" / "models" / "ref_servo" / "model.py"
     mf.write_text(mf.read_text().replace("W2, C, B = 4.0, 0.5, 2.0", "W2, C, B = 4.0, 0.6, 2.0"))
     return _one_line(_cli(r, ("build", "--check", "ref_servo")))
 
 
 def _load_stale(root: Path, tmp: Path) -> str:
     r = _fresh_copy(tmp)
-    mf = r / "models" / "ref_scalar" / "model.py"
+    mf = r / "ftgc_codegen" / "models" / "ref_scalar" / "model.py"
     mf.write_text(mf.read_text().replace("R_WEIGHT = 1.0", "R_WEIGHT = 3.0"))
     return _py(r, "from ftgc_codegen import load_controller\nload_controller('ref_scalar')")
 
@@ -193,7 +193,7 @@ def _lib_other_sources(root: Path, tmp: Path) -> str:
     r = _fresh_copy(tmp)
     assert _cli(r, ("build", "ref_scalar")).returncode == 0
     old = next((r / "build" / "ref_scalar").glob("*.so"))
-    mf = r / "models" / "ref_scalar" / "model.py"
+    mf = r / "ftgc_codegen" / "models" / "ref_scalar" / "model.py"
     mf.write_text(mf.read_text().replace("Q_WEIGHT = 1.0", "Q_WEIGHT = 2.0"))
     assert _cli(r, ("build", "ref_scalar")).returncode == 0
     new = next(p for p in (r / "build" / "ref_scalar").glob("*.so") if p != old)
