@@ -28,6 +28,26 @@ def generated_dir(model: str) -> Path:
     return tree_of(model).generated / model
 
 
+def docs_page(model: str) -> Path | None:
+    """Where the person-readable page of a model's interface lives (docs/interfaces/MODEL.md of the checkout or the
+    user's project; None for a shipped model of an installed package, which never writes into itself)."""
+    docs = tree_of(model).interface_docs
+    return None if docs is None else docs / f"{model}.md"
+
+
+def write_docs_page(itf) -> Path | None:
+    path = docs_page(itf.model)
+    if path is None:
+        return None
+    path.parent.mkdir(parents=True, exist_ok=True)
+    from .interface import render_markdown
+
+    text = render_markdown(itf)
+    if not path.exists() or path.read_text() != text:
+        path.write_text(text)
+    return path
+
+
 def is_up_to_date(model: str) -> bool:
     folder = generated_dir(model)
     try:
@@ -40,7 +60,6 @@ def is_up_to_date(model: str) -> bool:
 
 def regenerate(model: str, folder: Path | None = None) -> Path:
     from .codegen import generate
-    from .interface import write_docs_page
 
     target = folder or generated_dir(model)
     m = load_model(model)
@@ -110,9 +129,9 @@ def build(model: str, force: bool = False) -> BuildResult:
         regenerate(model)
         regenerated = True
     else:
-        from .interface import docs_page, write_docs_page
 
-        if not docs_page(model).exists():
+        page = docs_page(model)
+        if page is not None and not page.exists():
             write_docs_page(load_model(model).interface)
     lib, compiled = compile_library(model)
     return BuildResult(model, regenerated, compiled, lib)
@@ -126,7 +145,7 @@ def check_generated(model: str) -> None:
         except FtgcError as exc:
             raise StaleGenerated(str(exc)) from None
     diffs = diff_generated(model)
-    from .interface import docs_page, render_markdown
+    from .interface import render_markdown
 
     page = docs_page(model)
     if page is not None and (not page.exists() or page.read_text() != render_markdown(load_model(model).interface)):

@@ -25,7 +25,6 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import Any
 
 from .errors import ModelDefinitionError
@@ -384,26 +383,6 @@ def render_markdown(itf: Interface) -> str:
     table("Plant run-time inputs", itf.plant_runtime, True, "Passed to the generated plant at run time "
           "(`load_plant(..., runtime_values=...)`); never embedded in generated code.")
     return "\n".join(L).rstrip() + "\n"
-
-
-def docs_page(model: str) -> Path | None:
-    """Where the person-readable page of a model's interface lives (docs/interfaces/MODEL.md of the checkout or the
-    user's project; None for a shipped model of an installed package, which never writes into itself)."""
-    from .registry import tree_of
-
-    docs = tree_of(model).interface_docs
-    return None if docs is None else docs / f"{model}.md"
-
-
-def write_docs_page(itf: Interface) -> Path | None:
-    path = docs_page(itf.model)
-    if path is None:
-        return None
-    path.parent.mkdir(parents=True, exist_ok=True)
-    text = render_markdown(itf)
-    if not path.exists() or path.read_text() != text:
-        path.write_text(text)
-    return path
 
 
 # ---- the C view (generated/<model>/<model>_interface.{h,c}) ----------------------------------------------------

@@ -137,7 +137,7 @@ def test_saturation_never_emits_nan(setup):
 def _probe(model: str, tmp_path) -> tuple[ctypes.CDLL, dict]:
     """The generated controller compiled with a helper that gives the workspace offsets of every stage's x, ref,
     e_int and saturated flag (read by the compiler from the generated header, not assumed)."""
-    folder = paths.GENERATED / model
+    folder = paths.SHIPPED_GENERATED / model
     doc = read_manifest(folder)
     fields = ("x", "ref", "e_int", "saturated")
     n = len(doc["layout"]["loops"])

@@ -144,7 +144,7 @@ def _explodes(duration_s: float = 1.0, mode: str = "ok") -> SimResult:
     return SimResult({"t_s": np.zeros(1)}, {"riccati_fallbacks": 0, "final_error": 0.1 * duration_s})
 
 
-register(Scenario("campaign-test-explodes", "test only: fails on request", _explodes, 1.0))
+register(Scenario("campaign-test-explodes", "test only: fails on request", _explodes, 1.0, accepts=("mode",)))
 
 
 def test_failing_runs_are_rows_not_fatal(tmp_path: Path) -> None:

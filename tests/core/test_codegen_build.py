@@ -60,7 +60,7 @@ def test_solver_settings_are_compiled_and_recorded(tmp_path):
     assert doc["layout"]["loops"][0]["riccati"] == {**RiccatiSettings().__dict__, "tol": 1e-9, "max_chord": 3,
                                                     "chord_rho": 0.05}
     assert set(doc["layout"]["solver_sources"]) == {"ftgc_codegen/c/ftgc_riccati.c", "ftgc_codegen/c/ftgc_riccati.h"}
-    assert not any(p.read_text().count("static int lyap_core") for p in paths.GENERATED.rglob("*.c"))
+    assert not any(p.read_text().count("static int lyap_core") for p in paths.SHIPPED_GENERATED.rglob("*.c"))
 
 
 def test_c_counts_match_the_manifest():

@@ -90,7 +90,7 @@ def test_files_that_do_not_shape_generated_code_are_not_inputs(repo: Path) -> No
 
 
 def test_manifest_records_the_inputs_and_says_what_changed() -> None:
-    doc = manifest.read_manifest(paths.GENERATED / "b747")
+    doc = manifest.read_manifest(paths.SHIPPED_GENERATED / "b747")
     assert "ftgc_codegen/guidance.py" in doc["inputs"] and "ftgc_codegen/models/b747/data.json" in doc["inputs"]
     assert manifest.input_hash("b747", doc["inputs"]) == doc["source_hash"]
     edited = dict(doc, inputs=dict(doc["inputs"], **{"ftgc_codegen/guidance.py": "0" * 64}))
@@ -125,7 +125,7 @@ def test_casadi_is_pinned_to_the_version_generated_code_is_made_with() -> None:
     spec = [d.replace(" ", "") for d in deps if re.match(r"casadi\b", d)]
     assert spec == [f"casadi=={manifest.CASADI_VERSION}"]  # pip cannot install another CasADi beside ftgc
     for m in MODELS:
-        assert manifest.read_manifest(paths.GENERATED / m)["casadi_version"] == manifest.CASADI_VERSION
+        assert manifest.read_manifest(paths.SHIPPED_GENERATED / m)["casadi_version"] == manifest.CASADI_VERSION
 
 
 def test_another_casadi_does_not_make_committed_code_stale(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -14,9 +14,9 @@ import pytest
 
 from ftgc_codegen.aircraft import rigid_body as rb
 from ftgc_codegen.aircraft.base import STATE_NAMES
-from ftgc_codegen.build import generated_dir
+from ftgc_codegen.build import docs_page, generated_dir
 from ftgc_codegen.errors import ModelDefinitionError
-from ftgc_codegen.interface import _STATE_DOC, UNITS, Declarations, docs_page, inp, out, par, render_markdown
+from ftgc_codegen.interface import _STATE_DOC, UNITS, Declarations, inp, out, par, render_markdown
 from ftgc_codegen.loop import Auto, Envelope, Loop
 from ftgc_codegen.manifest import read_manifest
 from ftgc_codegen.model import Controller, Model

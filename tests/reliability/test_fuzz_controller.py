@@ -59,14 +59,14 @@ def test_ref_servo_python_runtime_nan_inf_huge(controller) -> None:
 def test_sanitizer_gate_catches_injected_undefined_behaviour(tmp_path: Path) -> None:
     """A signed overflow planted in a copy of generated/ref_servo must make the sanitized driver fail, by name."""
     folder = tmp_path / "ref_servo"
-    shutil.copytree(paths.GENERATED / "ref_servo", folder)
+    shutil.copytree(paths.SHIPPED_GENERATED / "ref_servo", folder)
     c = folder / "ref_servo_controller.c"
     src = c.read_text()
     overflow = "    { int big = 2147483647 - 3; big += (int)ws->steps; ws->dt += big * 0.0; }\n"
     planted = src.replace("    ws->steps += 1;\n", "    ws->steps += 1;\n" + overflow)
     assert planted != src
     c.write_text(planted)
-    clean = fuzz.run_controller("ref_servo", 10, sanitize=True, folder=paths.GENERATED / "ref_servo")
+    clean = fuzz.run_controller("ref_servo", 10, sanitize=True, folder=paths.SHIPPED_GENERATED / "ref_servo")
     assert clean["safe"], clean
     doc = fuzz.run_controller("ref_servo", 10, sanitize=True, folder=folder)
     assert doc["returncode"] != 0 and not doc["safe"]

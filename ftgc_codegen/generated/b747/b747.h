@@ -29,7 +29,7 @@ extern "C" {
 #define B747_N_TEL 32
 #define B747_N_STAGES 4
 #define B747_N_TEL_LOOP 8
-#define B747_SOURCE_HASH "bb3d0938a17a5a6a925c79885e92cedde8b9725c89ccc344609c70b5911a72a4"
+#define B747_SOURCE_HASH "521a1a4fe65bf56d29a27a6852679721d15cf2114398479f60066047384bc380"
 
 /* loop "speed": augmented state [int_Vt, Vt, throttle], inputs [throttle] */
 typedef struct {

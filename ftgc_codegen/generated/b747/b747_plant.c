@@ -70,5 +70,5 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "bb3d0938a17a5a6a925c79885e92cedde8b9725c89ccc344609c70b5911a72a4";
+    return "521a1a4fe65bf56d29a27a6852679721d15cf2114398479f60066047384bc380";
 }

@@ -74,5 +74,5 @@ long gtm_plant_ws_size(void)
 
 const char *gtm_plant_source_hash(void)
 {
-    return "95038aac87b7e5cad84be1b074db7505d6577053d4a5697459fb80e80487650d";
+    return "9f153eed12cad5c18681a591303ecab76c714a50e9ea3d6567dc21dc02953e08";
 }

@@ -26,7 +26,7 @@ extern "C" {
 #define REF_BLEND_N_TEL 8
 #define REF_BLEND_N_STAGES 1
 #define REF_BLEND_N_TEL_LOOP 8
-#define REF_BLEND_SOURCE_HASH "e10fb6018d75b98993f75542c540d0c3b47451dadfab7ccf5dfd76faebee0998"
+#define REF_BLEND_SOURCE_HASH "9a7747152a5ceb7a12744905c679a841991aa860dd0d7d0c480204d11501a131"
 
 /* loop "coupled": augmented state [x1, x2, x3], inputs [u1, u2] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u1, u2
 """
 
 MODEL = "ref_blend"
-SOURCE_HASH = "e10fb6018d75b98993f75542c540d0c3b47451dadfab7ccf5dfd76faebee0998"
+SOURCE_HASH = "9a7747152a5ceb7a12744905c679a841991aa860dd0d7d0c480204d11501a131"
 DT = 0.01
 INPUTS = ['x1', 'x2', 'x3']
 OUTPUTS = ['u1', 'u2']

@@ -26,7 +26,7 @@ extern "C" {
 #define REF_SCALAR_N_TEL 8
 #define REF_SCALAR_N_STAGES 1
 #define REF_SCALAR_N_TEL_LOOP 8
-#define REF_SCALAR_SOURCE_HASH "9c11e2df7b558f76833c5a79aca8d0b455a85bc578f7b5377c7db6e8bbcb5e32"
+#define REF_SCALAR_SOURCE_HASH "4826849ef0f58f785c63763ecb4d8205a90155d84182a27a3285178519e495bb"
 
 /* loop "cubic": augmented state [x], inputs [u] */
 typedef struct {

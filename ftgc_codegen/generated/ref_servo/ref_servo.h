@@ -26,7 +26,7 @@ extern "C" {
 #define REF_SERVO_N_TEL 8
 #define REF_SERVO_N_STAGES 1
 #define REF_SERVO_N_TEL_LOOP 8
-#define REF_SERVO_SOURCE_HASH "998474fd2a96aa9f018826eaa2691c4a1711927bf0b01ec0a971d73424ee23b2"
+#define REF_SERVO_SOURCE_HASH "21d98a22fb579396f41143fefaf46cbac1a975c86994a18c0582b9c2037400a1"
 
 /* loop "pitch": augmented state [int_theta, theta, q, z], inputs [u] */
 typedef struct {

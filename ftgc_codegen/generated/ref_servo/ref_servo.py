@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_servo"
-SOURCE_HASH = "998474fd2a96aa9f018826eaa2691c4a1711927bf0b01ec0a971d73424ee23b2"
+SOURCE_HASH = "21d98a22fb579396f41143fefaf46cbac1a975c86994a18c0582b9c2037400a1"
 DT = 0.005
 INPUTS = ['theta', 'q', 'ref_theta', 'd']
 OUTPUTS = ['u']

@@ -26,7 +26,7 @@ extern "C" {
 #define UAV_N_TEL 8
 #define UAV_N_STAGES 1
 #define UAV_N_TEL_LOOP 8
-#define UAV_SOURCE_HASH "fda2e5c911b9864a8fbcbe13417098e554ea2b7ebb0d9fe624f0f76b73b41eca"
+#define UAV_SOURCE_HASH "16afe4baffaf19a092ca0b745166af72a5b7d53a838ae3cd30b718bcbb9deeb3"
 
 /* loop "glide": augmented state [int_e_d, e_v, d_alpha, q, d_theta, e_d, d_throttle, d_elevator, z], inputs [d_throttle, d_elevator] */
 typedef struct {

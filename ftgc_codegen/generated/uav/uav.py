@@ -9,7 +9,7 @@ Outputs : throttle, elevator, v_c, gamma_c, d_gamma, gamma_zem
 """
 
 MODEL = "uav"
-SOURCE_HASH = "fda2e5c911b9864a8fbcbe13417098e554ea2b7ebb0d9fe624f0f76b73b41eca"
+SOURCE_HASH = "16afe4baffaf19a092ca0b745166af72a5b7d53a838ae3cd30b718bcbb9deeb3"
 DT = 0.01
 INPUTS = ['Vt', 'alpha', 'beta', 'phi', 'theta', 'psi', 'p', 'q', 'r', 'xe', 'ye', 'h', 't', 'traj_x_gs', 'traj_h0', 'traj_gamma_deg', 'traj_h_flare', 'traj_tau_flare', 'traj_V', 'damaged_target']
 OUTPUTS = ['throttle', 'elevator', 'v_c', 'gamma_c', 'd_gamma', 'gamma_zem']

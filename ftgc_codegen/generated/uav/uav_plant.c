@@ -70,5 +70,5 @@ long uav_plant_ws_size(void)
 
 const char *uav_plant_source_hash(void)
 {
-    return "fda2e5c911b9864a8fbcbe13417098e554ea2b7ebb0d9fe624f0f76b73b41eca";
+    return "16afe4baffaf19a092ca0b745166af72a5b7d53a838ae3cd30b718bcbb9deeb3";
 }

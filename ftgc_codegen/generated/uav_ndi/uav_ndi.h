@@ -25,7 +25,7 @@ extern "C" {
 #define UAV_NDI_N_TEL 0
 #define UAV_NDI_N_STAGES 0
 #define UAV_NDI_N_TEL_LOOP 8
-#define UAV_NDI_SOURCE_HASH "67fe47b0f5c2e2cffa5ce6f639a83892f8ac57bef5b5b3b5ca2bae4c74c79d3e"
+#define UAV_NDI_SOURCE_HASH "80809c35daaae24f8d4c6b0b715d8f1e2eb92e78cd7f5015335a3838806f2b73"
 
 typedef struct {
     double stage_u[1];   /* outputs of all loops, in stage order (inputs to later stages) */

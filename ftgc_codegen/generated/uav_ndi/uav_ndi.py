@@ -9,7 +9,7 @@ Outputs : throttle, elevator, e_gamma, elevator_raw, nu_q, nu_v
 """
 
 MODEL = "uav_ndi"
-SOURCE_HASH = "67fe47b0f5c2e2cffa5ce6f639a83892f8ac57bef5b5b3b5ca2bae4c74c79d3e"
+SOURCE_HASH = "80809c35daaae24f8d4c6b0b715d8f1e2eb92e78cd7f5015335a3838806f2b73"
 DT = 0.01
 INPUTS = ['Vt', 'alpha', 'beta', 'phi', 'theta', 'psi', 'p', 'q', 'r', 'xe', 'ye', 'h', 't', 'traj_x_gs', 'traj_h0', 'traj_gamma_deg', 'traj_h_flare', 'traj_tau_flare', 'traj_V', 'damaged_target']
 OUTPUTS = ['throttle', 'elevator', 'e_gamma', 'elevator_raw', 'nu_q', 'nu_v']
