@@ -29,7 +29,7 @@ extern "C" {
 #define B747_N_TEL 32
 #define B747_N_STAGES 4
 #define B747_N_TEL_LOOP 8
-#define B747_SOURCE_HASH "521a1a4fe65bf56d29a27a6852679721d15cf2114398479f60066047384bc380"
+#define B747_SOURCE_HASH "53e8485b06b23a3240488c500be1b751ad13829cea4ffcb4baa64f31531a247c"
 
 /* loop "speed": augmented state [int_Vt, Vt, throttle], inputs [throttle] */
 typedef struct {

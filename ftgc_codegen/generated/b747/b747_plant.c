@@ -70,5 +70,5 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "521a1a4fe65bf56d29a27a6852679721d15cf2114398479f60066047384bc380";
+    return "53e8485b06b23a3240488c500be1b751ad13829cea4ffcb4baa64f31531a247c";
 }
