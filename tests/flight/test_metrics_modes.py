@@ -140,7 +140,7 @@ def test_configured_modes_beside_cr2144_ix5_ix9(fc, flaps):
 
     from ftgc_codegen.aircraft.linearize import modes_at
     from ftgc_codegen.aircraft.trim import trim
-    from models.b747.aircraft import make_aircraft
+    from ftgc_codegen.models.b747.aircraft import make_aircraft
 
     ac = make_aircraft()
     import os
