@@ -113,7 +113,8 @@ def test_import_walk_follows_every_kind_of_import(tmp_path: Path, monkeypatch: p
     }
     for rel, text in files.items():
         (tmp_path / rel).write_text(text)
-    monkeypatch.setattr(manifest.paths, "ROOT", tmp_path)
+    # the walk follows the folders it is told are code (the toolchain, a user's models): here only the made-up one
+    monkeypatch.setattr(manifest, "_roots", lambda: [("pkg", pkg)])
     got = {p.relative_to(tmp_path).as_posix() for p in manifest.imported_files([pkg / "a.py"])}
     assert got == {"pkg/a.py", "pkg/b.py", "pkg/__init__.py", "pkg/c.py", "pkg/d.py", "pkg/sub/__init__.py",
                    "pkg/sub/e.py", "pkg/f.py"}

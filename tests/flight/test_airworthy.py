@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ftgc_codegen.environment import spec_from_mapping
-from ftgc_codegen.scenarios import b747 as B
+from ftgc_codegen.models.b747.scenarios import flights as B
 from ftgc_codegen.scenarios.flight_metrics import peak_to_peak
 
 DEG = np.pi / 180.0

@@ -40,8 +40,8 @@ def test_closed_loop_modes_match_the_simulated_decay():
     by 20 % must be far worse (so the small residual is evidence about the poles, not the basis' flexibility)."""
     from ftgc_codegen import closed_loop, modes
     from ftgc_codegen.environment import spec_from_mapping
+    from ftgc_codegen.models.b747.scenarios import flights as B
     from ftgc_codegen.runtime import load_controller
-    from ftgc_codegen.scenarios import b747 as B
 
     ac, tr = B.b747_trim()
     ctrl = load_controller("b747")
@@ -100,8 +100,8 @@ def test_configured_b747_reproduces_cr2144_fc1_fc2():
 def test_steady_wind_moves_the_ground_track_not_the_air_data():
     """A steady wind changes nothing air-relative (Vt, alpha, beta, attitude) and adds W t to the position; a wind
     changing along the path (W') acts on the air-relative velocity as -W' (v_ground = v_air + W)."""
+    from ftgc_codegen.models.b747.scenarios import flights as B
     from ftgc_codegen.runtime import load_plant
-    from ftgc_codegen.scenarios import b747 as B
 
     ac, tr = B.b747_trim()
     plant = load_plant("b747")

@@ -22,7 +22,7 @@ needs_gtm = pytest.mark.skipif(find_path() is None, reason=f"NASA GTM database n
 @pytest.fixture(scope="module")
 def G():
     from ftgc_codegen.build import build
-    from ftgc_codegen.scenarios import gtm
+    from ftgc_codegen.models.gtm import scenarios as gtm
 
     build("gtm")
     return gtm
@@ -271,7 +271,7 @@ def test_envelope_contains_design_coefficients(setup, model) -> None:
 
 
 def test_scenarios_without_data_raise_one_line(monkeypatch, tmp_path) -> None:
-    from ftgc_codegen.scenarios import gtm
+    from ftgc_codegen.models.gtm import scenarios as gtm
 
     monkeypatch.setenv("FTGC_GTM_DATA", str(tmp_path / "nowhere"))
     monkeypatch.setattr(gtm, "_SETUP", {})
