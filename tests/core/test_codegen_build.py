@@ -38,19 +38,43 @@ def test_generated_c_compiles_warning_free_with_werror(tmp_path):
     assert p.returncode == 0, p.stderr
 
 
-def test_solver_settings_are_compiled_and_recorded(tmp_path):
-    """A loop's RiccatiSettings become its glue's FTGC_RIC_* macros and its manifest entry; generated/ holds only
-    that glue (ftgc_codegen/c/ftgc_riccati.c is compiled from where it is, and listed with its hash)."""
-    import casadi as ca
+SETTINGS_DEMO = """import casadi as ca
 
-    from ftgc_codegen import paths
-    from ftgc_codegen.loop import Loop, RiccatiSettings
-    from ftgc_codegen.model import Model
+from ftgc_codegen.loop import Loop, RiccatiSettings
+from ftgc_codegen.model import Model
 
+
+def define() -> Model:
     x, u = ca.SX.sym("x"), ca.SX.sym("u")
     lp = Loop("lag", [x], [u], -x + u, Q=[1], R=[1], riccati=RiccatiSettings(tol=1e-9, max_chord=3, chord_rho=0.05))
+    return Model("settings_demo", [lp])
+"""
+
+
+@pytest.fixture()
+def user_models(tmp_path):
+    """A user's project folder (models/ beside the shipped ones, as `--models DIR` gives it); forgotten after."""
+    from ftgc_codegen import registry
+
+    def make(name: str, source: str):
+        d = tmp_path / "project" / "models" / name
+        d.mkdir(parents=True)
+        (d / "model.py").write_text(source)
+        registry.use_models(d.parent)
+        return registry.load_model(name)
+
+    yield make
+    registry.use_models(None)
+
+
+def test_solver_settings_are_compiled_and_recorded(tmp_path, user_models):
+    """A loop's RiccatiSettings become its glue's FTGC_RIC_* macros and its manifest entry; generated/ holds only
+    that glue (ftgc_codegen/c/ftgc_riccati.c is compiled from where it is, and listed with its hash)."""
+    from ftgc_codegen import paths
+    from ftgc_codegen.loop import RiccatiSettings
+
     folder = tmp_path / "settings_demo"
-    generate(Model("settings_demo", [lp]), folder)
+    generate(user_models("settings_demo", SETTINGS_DEMO), folder)
     glue = (folder / "settings_demo_lag_riccati.c").read_text()
     for line in ("#define FTGC_RIC_MAX_CHORD 3", "#define FTGC_RIC_CHORD_RHO 0.05", '#include "ftgc_riccati.c"'):
         assert line in glue
