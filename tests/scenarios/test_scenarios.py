@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ftgc_codegen.scenarios import SCENARIOS
+from ftgc_codegen.scenarios import SCENARIOS, load_all
 from ftgc_codegen.scenarios.base import json_safe
 
-# the project's scenarios (tests elsewhere may register throw-away ones in this process)
-BUILTIN = sorted(n for n, s in SCENARIOS.items() if s.run.__module__.startswith("ftgc_codegen.scenarios."))
+# the project's scenarios, registered by the shipped model folders (tests elsewhere may register throw-away ones)
+BUILTIN = sorted(n for n, s in load_all().items() if s.run.__module__.startswith("ftgc_codegen.models."))
 
 ROOT = Path(__file__).resolve().parents[2]
 SHORT = {"ref-servo-step": 3.0, "b747-rate-doublets": 12.0, "b747-fpa-doublet": 8.0, "b747-approach": 20.0}
@@ -32,8 +32,10 @@ def _sim(name: str, out: Path, *extra: str) -> dict:
 def _gtm_data_missing() -> str | None:
     from ftgc_codegen.models.gtm.data import find_path
 
-    return None if find_path() is not None else ("NASA's GTM database not found: set FTGC_GTM_DATA to "
-                                                  "T2_polynomial_aerodatabase.mat (github.com/nasa/GTM_DesignSim)")
+    if find_path(os.environ.get("FTGC_GTM_DATA")) is not None:
+        return None
+    return ("NASA's GTM database not found: set FTGC_GTM_DATA to T2_polynomial_aerodatabase.mat "
+            "(github.com/nasa/GTM_DesignSim)")
 
 
 @pytest.mark.parametrize("name", BUILTIN)
@@ -45,7 +47,8 @@ def test_scenario_writes_timeseries_plots_and_metrics(name, tmp_path):
         pytest.skip(_gtm_data_missing())
     duration = SHORT.get(name, 5.0)
     doc = _sim(name, tmp_path, "--duration", str(duration))
-    res = SCENARIOS[name].run(duration_s=duration)
+    data = {"gtm_data": os.environ["FTGC_GTM_DATA"]} if "gtm_data" in SCENARIOS[name].accepts else {}
+    res = SCENARIOS[name].run(duration_s=duration, **data)
     with open(tmp_path / "timeseries.csv", newline="") as fh:
         rows = list(csv.reader(fh))
     assert rows[0] == list(res.series)
@@ -77,3 +80,22 @@ def test_full_b747_approach_meets_the_seed_claims(tmp_path):
     assert m["touchdown_sink_rate_mps"] < 3.0
     assert abs(m["threshold_lateral_offset_m"]) < 10.0
     assert m["riccati_fallbacks"] == 0 and m["status_min"] >= 0
+
+
+def test_the_project_registers_its_scenarios() -> None:
+    """Every shipped model folder with scenarios registers them (an empty list would make the test above vacuous)."""
+    by_model = {m for n in BUILTIN for m in SCENARIOS[n].models}
+    assert {"b747", "uav", "gtm", "ref_servo"} <= by_model
+    assert {"b747-approach", "b747-landing", "uav-glideslope", "gtm-trim", "ref-servo-step"} <= set(BUILTIN)
+
+
+@pytest.mark.parametrize("name", BUILTIN)
+def test_declared_accepts_are_the_run_keywords(name: str) -> None:
+    """What a scenario declares it takes (the CLI and campaigns read only the declaration) is what its run function
+    takes: every keyword beyond duration_s, no more, no fewer."""
+    import inspect
+
+    s = SCENARIOS[name]
+    params = inspect.signature(s.run).parameters
+    assert not any(p.kind in (p.VAR_KEYWORD, p.VAR_POSITIONAL) for p in params.values()), name
+    assert set(s.accepts) == set(params) - {"duration_s"}, name
