@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
 
 from ftgc_codegen.registry import load_model, model_names
@@ -14,8 +16,8 @@ def model_param(m: str):
         return m
     from ftgc_codegen.models.gtm.data import find_path
 
-    return pytest.param(m, marks=[pytest.mark.gtm, pytest.mark.skipif(find_path() is None,
-                                                                       reason="NASA GTM database not found")])
+    missing = find_path(os.environ.get("FTGC_GTM_DATA")) is None
+    return pytest.param(m, marks=[pytest.mark.gtm, pytest.mark.skipif(missing, reason="NASA GTM database not found")])
 
 
 MODELS = [model_param(m) for m in CONTROLLER_MODELS]

@@ -4,6 +4,7 @@ their declared defaults (e.g. the B747's est_* damage estimates), so the default
 
 from __future__ import annotations
 
+import os
 from functools import cache
 
 import numpy as np
@@ -78,7 +79,7 @@ def _gtm(n: int) -> tuple[list[str], np.ndarray]:
     from ftgc_codegen.models.gtm.model import ADAPT
     from ftgc_codegen.models.gtm.scenarios import GAMMA, controller_inputs, setup
 
-    s = setup()
+    s = setup(os.environ.get("FTGC_GTM_DATA"))  # the tests' edge reads the environment and passes the path on
     ctrl = load_controller("gtm")
     plant = load_plant("gtm", runtime_values={"tables": s.ac.table_values()})
     const = dict(zip(ctrl.input_names, controller_inputs(s, ctrl.input_names)))

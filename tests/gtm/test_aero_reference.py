@@ -12,6 +12,8 @@ import scipy.io
 from gtm_skip import GTM_PATH, needs_gtm
 from scipy.interpolate import RegularGridInterpolator
 
+from ftgc_codegen.models.gtm import data as gtm_data
+
 pytestmark = needs_gtm
 
 SURF = (
@@ -141,7 +143,8 @@ def model():
 
     from ftgc_codegen.models.gtm import aero
 
-    return aero.aero_function(), ca.DM(aero.table_vector())  # DM once: numpy->DM per call costs ~12 ms
+    # DM once: numpy->DM per call costs ~12 ms
+    return aero.aero_function(), ca.DM(aero.table_vector(gtm_data.load(GTM_PATH)))
 
 
 def _random_points(n: int, rng: np.random.Generator) -> list[tuple]:

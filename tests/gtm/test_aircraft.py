@@ -6,9 +6,10 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
-from gtm_skip import needs_gtm
+from gtm_skip import GTM_PATH, needs_gtm
 
 from ftgc_codegen.models.gtm import aero
+from ftgc_codegen.models.gtm import data as gtm_data
 from ftgc_codegen.models.gtm.aircraft import make_aircraft
 from ftgc_codegen.models.gtm.mass import load_params, mass_props
 
@@ -20,7 +21,7 @@ ENG = P["engine_jetcat_p70"]
 
 @pytest.fixture(scope="module")
 def ac():
-    return make_aircraft()
+    return make_aircraft(GTM_PATH)
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +37,7 @@ def _isa(h_m: float) -> tuple[float, float]:
 
 def _hand(x: np.ndarray, u: np.ndarray, case: int, gear: float) -> tuple[np.ndarray, np.ndarray]:
     """README build-up in NASA units: forces lbf, moments lbf ft about the CG, then SI."""
-    fn, vec = aero.aero_function(), ca.DM(aero.table_vector())
+    fn, vec = aero.aero_function(), ca.DM(aero.table_vector(gtm_data.load(GTM_PATH)))
     vt, al, be = x[0], x[1], x[2]
     rho, pr = _isa(x[11])
     rho_slug = rho / 515.3788183931961  # kg/m^3 -> slug/ft^3

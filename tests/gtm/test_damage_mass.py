@@ -9,9 +9,10 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
-from gtm_skip import skip_no_gtm
+from gtm_skip import GTM_PATH, skip_no_gtm
 
 from ftgc_codegen.models.gtm import aero
+from ftgc_codegen.models.gtm import data as gtm_data
 from ftgc_codegen.models.gtm.mass import FT, LBM, SLUG_FT2, inertia_tensor, mass_props
 
 W0, CG0 = 57.75, np.array([-4.74747447, -0.0118, -0.9761])
@@ -67,7 +68,7 @@ def test_bad_case_is_one_line_error() -> None:
 
 @pytest.fixture(scope="module")
 def fn_vec():
-    return aero.aero_function(), ca.DM(aero.table_vector())
+    return aero.aero_function(), ca.DM(aero.table_vector(gtm_data.load(GTM_PATH)))
 
 
 def _surf(**kw: float) -> list[float]:

@@ -31,20 +31,22 @@ def test_sha_constant_is_readme_value() -> None:
     assert issubclass(DataFileError, FtgcError)
 
 
-def test_missing_env_unset(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.delenv("FTGC_GTM_DATA", raising=False)
+def test_no_path_given(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    """The loader takes its path as an argument and never reads the environment (only the CLI does, at the edge:
+    commands/_data.py): with $FTGC_GTM_DATA pointing at a real database, no path is still no database."""
+    if GTM_PATH is not None:
+        monkeypatch.setenv("FTGC_GTM_DATA", str(GTM_PATH))
     with pytest.raises(DataFileError) as ei:
-        data.load()
+        data.load(None)
     msg = _one_line(ei.value)
     for part in ("github.com/nasa/GTM_DesignSim", "NOSA 1.3", "FTGC_GTM_DATA", "--gtm-data"):
         assert part in msg
     assert data.find_path() is None
 
 
-def test_missing_path(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("FTGC_GTM_DATA", str(tmp_path / "nowhere"))
+def test_missing_path(tmp_path: Path) -> None:
     with pytest.raises(DataFileError) as ei:
-        data.load()
+        data.load(tmp_path / "nowhere")
     msg = _one_line(ei.value)
     assert "not found" in msg and str(tmp_path / "nowhere") in msg and "github.com/nasa/GTM_DesignSim" in msg
     with pytest.raises(DataFileError, match="not found"):
@@ -98,22 +100,21 @@ def test_resolution_forms(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> No
     assert data.resolve_path(checkout) == target
     assert data.resolve_path(cfg) == target
     assert data.resolve_path(target) == target
-    monkeypatch.setenv("FTGC_GTM_DATA", str(checkout))
-    loaded = data.load()
+    loaded = data.load(checkout)
     assert loaded["C6_bas.data"].shape == (32, 27, 6)
     assert "Polynominal Fit Aero database" in loaded.version
-    assert data.load() is loaded  # cached
+    assert data.load(target) is loaded  # cached per file, whichever form named it
 
 
 @pytest.mark.parametrize("where", ["missing", "unset", "other_model"])
 def test_cli_trim_gtm_data_errors_are_one_line(tmp_path: Path, where: str) -> None:
-    """ftgc-gen trim gtm --gtm-data PATH: a missing file is data.py's one-line DataFileError, exit non-zero, no
+    """ftgc-gen trim gtm --gtm-data PATH: a missing file is a one-line DataFileError, exit non-zero, no
     traceback (needs no data)."""
     env = {k: v for k, v in os.environ.items() if k != data.ENV_VAR}
     args = ["gtm", "--alt", "800", "--alt-unit", "ft", "--speed", "100", "--speed-unit", "kt"]
     if where == "missing":
         args += ["--gtm-data", str(tmp_path / "nope.mat")]
-        want = "NASA GTM aero database not found"
+        want = f"--gtm-data {tmp_path / 'nope.mat'}: no {data.FILENAME} there"  # checked at the CLI edge
     elif where == "unset":
         want = "NASA GTM aero database not configured"
     else:

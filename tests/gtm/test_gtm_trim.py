@@ -65,7 +65,7 @@ pytestmark = needs_gtm
 
 @pytest.fixture(scope="module")
 def ac():
-    return make_aircraft()
+    return make_aircraft(GTM_PATH)
 
 
 @pytest.fixture(scope="module")

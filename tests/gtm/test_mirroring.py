@@ -10,9 +10,10 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
-from gtm_skip import needs_gtm
+from gtm_skip import GTM_PATH, needs_gtm
 
 from ftgc_codegen.models.gtm import aero
+from ftgc_codegen.models.gtm import data as gtm_data
 
 pytestmark = needs_gtm
 MIR = np.array([1, -1, 1, -1, 1, -1.0])
@@ -20,7 +21,7 @@ MIR = np.array([1, -1, 1, -1, 1, -1.0])
 
 @pytest.fixture(scope="module")
 def c6():
-    fn, vec = aero.aero_function(), ca.DM(aero.table_vector())
+    fn, vec = aero.aero_function(), ca.DM(aero.table_vector(gtm_data.load(GTM_PATH)))
 
     def c(alpha: float, beta: float, case: int = 0, **kw: float) -> np.ndarray:
         s = np.zeros(aero.N_SURF)

@@ -14,7 +14,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 import pytest
-from gtm_skip import needs_gtm
+from gtm_skip import GTM_PATH, needs_gtm
 
 from ftgc_codegen.models.gtm import data
 
@@ -28,7 +28,7 @@ MIN_SIG = 8  # a literal that is a table value rounded to the literal's precisio
 
 
 def _table_values() -> np.ndarray:
-    d = data.load()
+    d = data.load(GTM_PATH)
     vals = [v.ravel() for k, v in d.arrays.items() if k.endswith(".data") or k.startswith("flaps.")]
     v = np.concatenate(vals)
     v = v[v != 0]

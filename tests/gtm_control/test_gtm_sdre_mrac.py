@@ -6,6 +6,8 @@ Everything that needs NASA's tables skips, with the reason, when the .mat is abs
 
 from __future__ import annotations
 
+import os
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -16,7 +18,8 @@ from ftgc_codegen.factor import augment, factorise, weights
 from ftgc_codegen.models.gtm.data import HOW_TO_GET, find_path
 
 DEG = np.pi / 180.0
-needs_gtm = pytest.mark.skipif(find_path() is None, reason=f"NASA GTM database not found: {HOW_TO_GET}")
+GTM_PATH = find_path(os.environ.get("FTGC_GTM_DATA"))  # the tests' edge (conftest.py defaults it); passed on
+needs_gtm = pytest.mark.skipif(GTM_PATH is None, reason=f"NASA GTM database not found: {HOW_TO_GET}")
 
 
 @pytest.fixture(scope="module")
@@ -25,12 +28,14 @@ def G():
     from ftgc_codegen.models.gtm import scenarios as gtm
 
     build("gtm")
+    if GTM_PATH is not None:
+        gtm.setup(GTM_PATH)  # later calls without a path (fly) reuse this setup
     return gtm
 
 
 @pytest.fixture(scope="module")
 def setup(G):
-    return G.setup()
+    return G.setup(GTM_PATH)
 
 
 @pytest.fixture(scope="module")
@@ -193,7 +198,7 @@ def test_lyapunov_solution_matches_scipy_at_frozen_points(setup, model, G) -> No
 @pytest.fixture(scope="module")
 def long_run(G):
     """60 s with damage case 6 from t = 0: an alpha doublet from 5 s, then 45 s of hold (the seed's doublet)."""
-    if find_path() is None:
+    if GTM_PATH is None:
         pytest.skip(f"NASA GTM database not found: {HOW_TO_GET}")
     return G.fly(60.0, G.alpha_doublet, damage="case=6", gamma=G.GAMMA, sigma=G.SIGMA)
 
@@ -273,8 +278,8 @@ def test_envelope_contains_design_coefficients(setup, model) -> None:
 def test_scenarios_without_data_raise_one_line(monkeypatch, tmp_path) -> None:
     from ftgc_codegen.models.gtm import scenarios as gtm
 
-    monkeypatch.setenv("FTGC_GTM_DATA", str(tmp_path / "nowhere"))
     monkeypatch.setattr(gtm, "_SETUP", {})
-    with pytest.raises(DataFileError) as exc:
-        gtm.setup()
-    assert "\n" not in str(exc.value) and "GTM_DesignSim" in str(exc.value)
+    for where in (tmp_path / "nowhere", None):  # a wrong path; none (the environment is not read below the CLI)
+        with pytest.raises(DataFileError) as exc:
+            gtm.setup(where)
+        assert "\n" not in str(exc.value) and "GTM_DesignSim" in str(exc.value)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import subprocess
 import sys
 
@@ -148,11 +149,12 @@ def test_declared_surface_conventions_are_the_aircraft_s_own(model, alt, speed):
 def test_declared_gtm_surface_conventions_on_nasa_tables():
     from ftgc_codegen.models.gtm.data import find_path
 
-    if find_path() is None:
+    path = find_path(os.environ.get("FTGC_GTM_DATA"))
+    if path is None:
         pytest.skip("NASA GTM database not found")
     from ftgc_codegen.models.gtm.scenarios import setup
 
-    s = setup()
+    s = setup(path)
     J = _jacobian(s.ac, s.trim.x, s.trim.u, [0.0, 0.0], [s.ac.table_dm()])
     assert _check_conventions("gtm", J) >= 7  # four elevator segments, stabilizer, aileron, rudder
 

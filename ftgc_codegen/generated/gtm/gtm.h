@@ -27,7 +27,7 @@ extern "C" {
 #define GTM_N_TEL 16
 #define GTM_N_STAGES 2
 #define GTM_N_TEL_LOOP 8
-#define GTM_SOURCE_HASH "9f153eed12cad5c18681a591303ecab76c714a50e9ea3d6567dc21dc02953e08"
+#define GTM_SOURCE_HASH "78dd737a87a3b67e0bb7119f7852308f753888ce27b60505c3d604078234d007"
 
 /* loop "sp": augmented state [int_dalpha, dalpha, q, z], inputs [de] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : elevator, de_bl, de_ad, de_ref, alpha_ref, q_ref, lyap_residual, train
 """
 
 MODEL = "gtm"
-SOURCE_HASH = "9f153eed12cad5c18681a591303ecab76c714a50e9ea3d6567dc21dc02953e08"
+SOURCE_HASH = "78dd737a87a3b67e0bb7119f7852308f753888ce27b60505c3d604078234d007"
 DT = 0.01
 INPUTS = ['Vt', 'alpha', 'beta', 'phi', 'theta', 'p', 'q', 'r', 'h', 'alpha_cmd', 'alpha0', 'de0', 'thr0', 'CX_0', 'CY_0', 'CZ_0', 'Cl_0', 'Cm_0', 'Cn_0', 'CX_a', 'CY_a', 'CZ_a', 'Cl_a', 'Cm_a', 'Cn_a', 'CX_q', 'CY_q', 'CZ_q', 'Cl_q', 'Cm_q', 'Cn_q', 'CX_de', 'CY_de', 'CZ_de', 'Cl_de', 'Cm_de', 'Cn_de', 'gamma_I', 'gamma_alpha', 'gamma_q', 'gamma_z', 'sigma']
 OUTPUTS = ['elevator', 'de_bl', 'de_ad', 'de_ref', 'alpha_ref', 'q_ref', 'lyap_residual', 'training_signal']

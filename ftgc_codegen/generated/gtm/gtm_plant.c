@@ -74,5 +74,5 @@ long gtm_plant_ws_size(void)
 
 const char *gtm_plant_source_hash(void)
 {
-    return "9f153eed12cad5c18681a591303ecab76c714a50e9ea3d6567dc21dc02953e08";
+    return "78dd737a87a3b67e0bb7119f7852308f753888ce27b60505c3d604078234d007";
 }

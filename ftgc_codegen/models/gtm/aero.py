@@ -30,7 +30,7 @@ import numpy as np
 
 from ftgc_codegen.errors import DataFileError
 
-from .data import GTMData, load
+from .data import GTMData
 
 # Surface deflections in degrees (README "Damage on surfaces": the 18 surface 6-vectors). Names match
 # DamageModels_T2.m (<SURF>.gain). GEAR is the gear position 0 (up) .. 1 (down).
@@ -122,9 +122,9 @@ def _array(data: GTMData, key: str) -> np.ndarray:
     return np.asarray(data[key])
 
 
-def table_vector(data: GTMData | None = None) -> np.ndarray:
-    """The run-time table vector (length N_TABLES) from the loaded database; checks every dimension."""
-    data = load() if data is None else data
+def table_vector(data: GTMData) -> np.ndarray:
+    """The run-time table vector (length N_TABLES) from the loaded database (data.load(path)); checks every
+    dimension."""
     parts: list[np.ndarray] = []
     for t in TABLES:
         for key, n in zip(t.grid_keys, t.dims, strict=True):

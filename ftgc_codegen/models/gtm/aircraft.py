@@ -100,7 +100,7 @@ class GTM(Aircraft):
 
     # --- run-time table vector -------------------------------------------------------------------------------------
     def table_values(self) -> np.ndarray:
-        """The numeric table vector (loaded on first use from the given data, path, or $FTGC_GTM_DATA)."""
+        """The numeric table vector (loaded on first use from the given data or path; DataFileError without one)."""
         if self._values is None:
             src = self._source
             if isinstance(src, np.ndarray):
@@ -230,7 +230,7 @@ class GTM(Aircraft):
 def make_aircraft(
     tables: GTMData | np.ndarray | str | os.PathLike[str] | None = None, elevator: str = "segments"
 ) -> GTM:
-    """The GTM model. ``tables``: loaded GTMData, a table vector, a path (file/folder/checkout) or None
-    ($FTGC_GTM_DATA, read lazily on the first table_values() call). ``elevator``: 'segments' (LOB, LIB, RIB, ROB
-    inputs) or 'symmetric' (one elevator input driving all four)."""
+    """The GTM model. ``tables``: loaded GTMData, a table vector, a path (file/folder/checkout, read lazily on the
+    first table_values() call) or None (symbolic use only: code generation needs no numbers). ``elevator``:
+    'segments' (LOB, LIB, RIB, ROB inputs) or 'symmetric' (one elevator input driving all four)."""
     return GTM(tables, elevator)

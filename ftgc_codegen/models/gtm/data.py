@@ -4,8 +4,9 @@ The file is ``T2_polynomial_aerodatabase.mat`` of github.com/nasa/GTM_DesignSim 
 ``gtm_design/config/`` in a checkout. Licence rule (data/gtm/README.md "Using it in the project"): the project reads it
 from a path the user gives and neither copies it nor embeds its numbers in code or generated files.
 
-Path resolution (first hit wins): the explicit ``path`` argument (the CLI's ``--gtm-data PATH``), else the
-environment variable ``FTGC_GTM_DATA``. PATH may be the .mat itself, a folder holding it, or a GTM_DesignSim checkout.
+The path is always given (an argument here, never the environment): the CLI passes ``--gtm-data PATH`` or, when that
+is absent, ``$FTGC_GTM_DATA``, read once at the edge (ftgc_codegen/commands/_data.py). PATH may be the .mat itself, a
+folder holding it, or a GTM_DesignSim checkout.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import numpy as np
 from ftgc_codegen.errors import DataFileError
 
 FILENAME = "T2_polynomial_aerodatabase.mat"
-ENV_VAR = "FTGC_GTM_DATA"
+ENV_VAR = "FTGC_GTM_DATA"  # read by the CLI only (commands/_data.py); named here for the message
 # data/gtm/README.md "SHA-256 of the source files" (GTM_DesignSim v1308 == HEAD 9717143).
 SHA256 = "7f34845a54bcecdd788f91226b6be6b386612b3cb691a42538854b4c49466f5c"
 SIZE_BYTES = 1154557
@@ -34,11 +35,11 @@ _SUBPATHS = (FILENAME, f"gtm_design/config/{FILENAME}", f"config/{FILENAME}")
 
 
 def resolve_path(path: str | os.PathLike[str] | None = None) -> Path:
-    """The database file from ``path`` (CLI --gtm-data) or $FTGC_GTM_DATA; DataFileError when it is not there."""
-    given = path if path is not None else os.environ.get(ENV_VAR) or None
-    if given is None:
+    """The database file at ``path`` (file, folder or checkout); DataFileError when none is given or it is not
+    there."""
+    if path is None or not str(path):
         raise DataFileError(f"NASA GTM aero database not configured ({ENV_VAR} unset): {HOW_TO_GET}")
-    p = Path(given).expanduser()
+    p = Path(path).expanduser()
     if p.is_file():
         return p
     if p.is_dir():
@@ -116,7 +117,7 @@ def _load_cached(p: str, mtime_ns: int, size: int) -> GTMData:
     return GTMData(path=path, arrays=arrays, version=str(mat.get("ver", "")))
 
 
-def load(path: str | os.PathLike[str] | None = None) -> GTMData:
+def load(path: str | os.PathLike[str] | None) -> GTMData:
     """Resolve, verify (SHA-256) and load the database; cached per file (path, mtime, size)."""
     p = resolve_path(path).resolve()
     st = p.stat()

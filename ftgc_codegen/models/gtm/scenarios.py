@@ -55,9 +55,10 @@ _SETUP: dict[str, Setup] = {}
 
 
 def setup(gtm_data: str | os.PathLike[str] | None = None) -> Setup:
-    """Load NASA's tables from ``gtm_data`` (the CLI's --gtm-data or $FTGC_GTM_DATA, passed down; a missing file
-    raises the one-line DataFileError), trim the healthy GTM at alpha = 3 deg, gamma = 0 (Table 5.1) and compute the
-    design coefficients and the lateral SAS gain there. Cached per data file; None reuses the last setup."""
+    """Load NASA's tables from ``gtm_data`` (a path: the CLI's --gtm-data or $FTGC_GTM_DATA, read at the edge and
+    passed down; a missing file or none raises the one-line DataFileError), trim the healthy GTM at alpha = 3 deg,
+    gamma = 0 (Table 5.1) and compute the design coefficients and the lateral SAS gain there. Cached per data file;
+    None reuses the last setup."""
     from .data import resolve_path
 
     if gtm_data is None and _SETUP:
