@@ -25,7 +25,7 @@ from pathlib import Path
 from . import paths
 from .errors import FtgcError, ManifestMismatch, StaleGenerated
 from .manifest import input_hash, read_manifest, verify_files
-from .registry import load_model
+from .registry import load_model, tree_of
 
 
 @dataclass
@@ -48,7 +48,7 @@ def check_model_name(model: object) -> str:
 
 
 def generated_dir(model: str) -> Path:
-    return paths.GENERATED / check_model_name(model)
+    return tree_of(check_model_name(model)).generated / model
 
 
 _held = threading.local()  # per thread: model -> depth, so nested calls (build -> compile) do not lock twice
@@ -70,7 +70,7 @@ def model_lock(model: str) -> Iterator[None]:
         finally:
             depth[model] -= 1
         return
-    path = paths.BUILD / ".locks" / f"{check_model_name(model)}.lock"
+    path = tree_of(check_model_name(model)).build / ".locks" / f"{model}.lock"
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
@@ -85,6 +85,26 @@ def model_lock(model: str) -> Iterator[None]:
         depth[model] = 0
         if fd >= 0:
             os.close(fd)  # closing releases the flock
+
+
+def docs_page(model: str) -> Path | None:
+    """Where the person-readable page of a model's interface lives (docs/interfaces/MODEL.md of the checkout or the
+    user's project; None for a shipped model of an installed package, which never writes into itself)."""
+    docs = tree_of(model).interface_docs
+    return None if docs is None else docs / f"{model}.md"
+
+
+def write_docs_page(itf) -> Path | None:
+    path = docs_page(itf.model)
+    if path is None:
+        return None
+    path.parent.mkdir(parents=True, exist_ok=True)
+    from .interface import render_markdown
+
+    text = render_markdown(itf)
+    if not path.exists() or path.read_text() != text:
+        path.write_text(text)
+    return path
 
 
 def is_up_to_date(model: str) -> bool:
@@ -102,7 +122,6 @@ def is_up_to_date(model: str) -> bool:
 def regenerate(model: str, folder: Path | None = None) -> Path:
     """Generate into ``folder``; by default into a temporary folder renamed over generated/<model>/ (atomic)."""
     from .codegen import generate
-    from .interface import write_docs_page
 
     m = load_model(model)
     if folder is not None:
@@ -170,7 +189,7 @@ def diff_generated(model: str) -> list[str]:
 
 def library_path(model: str, doc: dict | None = None, extra_flags: list[str] | None = None) -> Path:
     doc = doc or read_manifest(generated_dir(model))
-    lib = paths.BUILD / model / f"lib{model}-{doc['c_sources_hash'][:16]}.so"
+    lib = tree_of(model).build / model / f"lib{model}-{doc['c_sources_hash'][:16]}.so"
     if extra_flags:
         lib = lib.with_name(lib.stem + "-" + "".join(f.strip("-")[0] for f in extra_flags) + ".so")
     return lib
@@ -248,9 +267,8 @@ def build(model: str, force: bool = False) -> BuildResult:
             regenerate(model)
             regenerated = True
         else:
-            from .interface import docs_page, write_docs_page
-
-            if not docs_page(model).exists():
+            page = docs_page(model)
+            if page is not None and not page.exists():
                 write_docs_page(load_model(model).interface)
         lib, compiled = compile_library(model)
     return BuildResult(model, regenerated, compiled, lib)
@@ -269,15 +287,15 @@ def _check_generated(model: str, folder: Path) -> None:
         except FtgcError as exc:
             raise StaleGenerated(str(exc)) from None
     diffs = diff_generated(model)
-    from .interface import docs_page, render_markdown
+    from .interface import render_markdown
 
     page = docs_page(model)
-    if not page.exists() or page.read_text() != render_markdown(load_model(model).interface):
-        diffs.append(f"{page.relative_to(paths.ROOT)} differs from models/{model}/signals.py")
+    if page is not None and (not page.exists() or page.read_text() != render_markdown(load_model(model).interface)):
+        diffs.append(f"{page.relative_to(tree_of(model).root)} is not what models/{model}/signals.py declares")
     if diffs:
         raise StaleGenerated(f"{diffs[0]}" + (f" (and {len(diffs) - 1} more)" if len(diffs) > 1 else "")
                              + f"; run `ftgc-gen build {model}` and commit generated/{model}")
 
 
 def clean(model: str) -> None:
-    shutil.rmtree(paths.BUILD / model, ignore_errors=True)
+    shutil.rmtree(tree_of(model).build / model, ignore_errors=True)

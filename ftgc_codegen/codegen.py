@@ -313,7 +313,9 @@ def generate(model: Model, folder: Path) -> list[Path]:
     sources = sorted(p.name for p in written if p.suffix == ".c")
     assert sources == layout["c_sources"], (sources, layout["c_sources"])  # the layout named every C file
     # relative to generated/<model> where it is committed (not to ``folder``, which may be a temporary check folder)
-    inc = [os.path.relpath(paths.ROOT / d, paths.GENERATED / model.name) for d in layout["include_dirs"]]
+    from .registry import tree_of
+
+    inc = [os.path.relpath(paths.ROOT / d, tree_of(model.name).generated / model.name) for d in layout["include_dirs"]]
     render("Makefile.j2", "Makefile", sources=sources, include_dirs=inc)
     if has_ctrl:
         render("wrapper.py.j2", f"{model.name}.py")

@@ -229,13 +229,16 @@ def read_dump(path: Path) -> list[dict]:
 
 # ---------------------------------------------------------------------------------------------- controllers
 def generated_models() -> list[str]:
-    return sorted(p.parent.name for p in paths.GENERATED.glob("*/manifest.json"))
+    from .registry import tree_of, trees
+
+    return sorted(n for t in trees() for n in t.names() if (tree_of(n).generated / n / "manifest.json").is_file())
 
 
 def _model_sources(model: str, folder: Path | None = None) -> tuple[Path, list[Path], dict]:
+    from .build import generated_dir
     from .manifest import read_manifest, verify_layout
 
-    folder = folder or paths.GENERATED / model
+    folder = folder or generated_dir(model)
     doc = read_manifest(folder)
     verify_layout(folder, doc)  # the layout's sources and flags are the generated ones (a planted .c edit is fuzzed)
     return folder, [folder / s for s in doc["layout"]["c_sources"]], doc

@@ -150,8 +150,10 @@ def _client(scheduler: str | None, workers: int, connect_timeout_s: float) -> tu
 
 def run_campaign(c: Campaign, out: Path, *, scheduler: str | None = None, workers: int = 2,
                  limit: int | None = None, progress: bool = True, client: Any = None,
-                 report: bool = True, connect_timeout_s: float = 15.0, retry_errors: bool = False) -> Summary:
-    """Execute the runs of ``c`` not yet in ``out``/results.parquet (at most ``limit`` of them) and report."""
+                 report: bool = True, connect_timeout_s: float = 15.0, retry_errors: bool = False,
+                 gtm_data: Path | None = None) -> Summary:
+    """Execute the runs of ``c`` not yet in ``out``/results.parquet (at most ``limit`` of them) and report.
+    ``gtm_data``: NASA's GTM tables, given to every run whose scenario takes them (not part of a run's key)."""
     out = Path(out)
     if scheduler and client is None:
         check_scheduler_address(scheduler)
@@ -181,8 +183,9 @@ def run_campaign(c: Campaign, out: Path, *, scheduler: str | None = None, worker
                 client, cluster = _client(scheduler, workers, connect_timeout_s)
             try:
                 n_workers = _n_workers(client)
-                check_report_metrics(c, _probe(c, todo, client))
-                _execute(c, todo, client, store, progress)
+                where = _where(gtm_data)
+                check_report_metrics(c, _probe(c, todo, client, where))
+                _execute(c, todo, client, store, progress, where)
             finally:
                 if own:
                     client.close()
@@ -210,7 +213,7 @@ def run_campaign(c: Campaign, out: Path, *, scheduler: str | None = None, worker
     return s
 
 
-def _probe(c: Campaign, todo: list[Run], client: Any) -> dict[str, set[str]]:
+def _probe(c: Campaign, todo: list[Run], client: Any, where: dict[str, str | None]) -> dict[str, set[str]]:
     """Each controller's metric names, from one short flight of its first run on the cluster (a worker, so a crash
     costs a worker, not the campaign); a controller whose probe cannot fly is left out."""
     from .worker import probe_metrics
@@ -222,7 +225,7 @@ def _probe(c: Campaign, todo: list[Run], client: Any) -> dict[str, set[str]]:
     for r in by_label.values():
         call = r.call_key or r.key
         if call not in probes:
-            probes[call] = client.submit(probe_metrics, r.to_dict(), SIM_DURATION_S[0], pure=False,
+            probes[call] = client.submit(probe_metrics, {**r.to_dict(), **where}, SIM_DURATION_S[0], pure=False,
                                          key=f"ftgc-probe-{call}")
     out: dict[str, set[str]] = {}
     suffixes = [k.metrics_suffix for k in c.controllers]
@@ -267,7 +270,16 @@ def batch_size(walls: list[float], left: int, workers: int) -> int:
     return max(1, min(BATCH_MAX, int(BATCH_TARGET_S / est), left // (2 * max(1, workers))))
 
 
-def _execute(c: Campaign, todo: list[Run], client: Any, store: ResultStore, progress: bool) -> None:
+def _where(gtm_data: Path | None) -> dict[str, str | None]:
+    """Where a worker finds the models and the data: the same as this client's (paths, not part of a run's key)."""
+    from ..registry import trees
+
+    user = [str(t.models) for t in trees() if not t.shipped]
+    return {"models_dir": user[0] if user else None, "gtm_data": str(gtm_data) if gtm_data is not None else None}
+
+
+def _execute(c: Campaign, todo: list[Run], client: Any, store: ResultStore, progress: bool,
+             where: dict[str, str | None]) -> None:
     from collections import deque
 
     from dask.distributed import as_completed
@@ -294,7 +306,7 @@ def _execute(c: Campaign, todo: list[Run], client: Any, store: ResultStore, prog
                 keys = [queue.popleft() for _ in range(min(n, len(queue)))]
             # task keys carry the call key, so the scheduler's dashboard and logs name the run
             name = f"ftgc-run-{keys[0]}" if len(keys) == 1 else f"ftgc-batch-{keys[0]}-{len(keys)}"
-            fut = client.submit(execute_batch, [calls[k][0].to_dict() for k in keys], key=name, pure=False)
+            fut = client.submit(execute_batch, [{**calls[k][0].to_dict(), **where} for k in keys], key=name, pure=False)
             in_flight[fut.key], futures[fut.key] = keys, fut
             pending.add(fut)
 

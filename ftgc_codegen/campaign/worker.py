@@ -30,19 +30,32 @@ def scalar_metrics(metrics: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def _call(run: dict[str, Any], duration_s: float) -> tuple[Any, dict[str, Any]]:
+    """The run's scenario and keywords, with this client's models folder and GTM data path (``models_dir``,
+    ``gtm_data`` in the run's dict: where to find things, not part of its key)."""
+    from ..registry import trees, use_models
+    from ..scenarios import get_scenario
+    from .adapter import scenario_kwargs
+
+    user = [str(t.models) for t in trees() if not t.shipped]
+    if run.get("models_dir") != (user[0] if user else None):
+        use_models(run.get("models_dir"))
+    s = get_scenario(run["scenario"])
+    kw = dict(scenario_kwargs(run["kwargs"]), duration_s=duration_s)
+    if run.get("gtm_data") and "gtm_data" in s.accepts:
+        kw["gtm_data"] = run["gtm_data"]
+    if run["accepts_damage"]:
+        kw["damage"] = run["damage"]
+    return s, kw
+
+
 def execute(run: dict[str, Any]) -> dict[str, Any]:
     """Run one campaign run and return its row; exceptions and non-finite results become an error row."""
     t0, c0 = time.perf_counter(), time.process_time()
     row: dict[str, Any] = {"key": run["key"], "index": run["index"], "error": "", "metrics": {},
                            "worker": f"{socket.gethostname()}:{os.getpid()}"}
     try:
-        from ..scenarios import get_scenario
-        from .adapter import scenario_kwargs
-
-        s = get_scenario(run["scenario"])
-        kw = dict(scenario_kwargs(run["kwargs"]), duration_s=run["duration_s"])
-        if run["accepts_damage"]:
-            kw["damage"] = run["damage"]
+        s, kw = _call(run, run["duration_s"])
         with warnings.catch_warnings(), np.errstate(all="ignore"):  # NaN metrics are the result, not warnings
             warnings.simplefilter("ignore", RuntimeWarning)
             res = s.run(**kw)
@@ -67,15 +80,10 @@ def execute_batch(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
 def probe_metrics(run: dict[str, Any], duration_s: float) -> list[str] | None:
     """The metric names a run reports, from a short flight of it (None if it cannot fly: its runs will say why)."""
     try:
-        from ..scenarios import get_scenario
-        from .adapter import scenario_kwargs
-
-        kw = dict(scenario_kwargs(run["kwargs"]), duration_s=duration_s)
-        if run["accepts_damage"]:
-            kw["damage"] = run["damage"]
+        s, kw = _call(run, duration_s)
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore", RuntimeWarning)
-            res = get_scenario(run["scenario"]).run(**kw)
+            res = s.run(**kw)
         return sorted(scalar_metrics(res.metrics))
     except Exception:
         return None

@@ -47,7 +47,6 @@ def _searched(lp: Loop) -> list[str]:
 def _optimise(m: Model, loops: list[Loop], seed: int) -> tuple[str | None, set[tuple[str, str]]]:
     """Search and record the blend weights of ``loops`` (other loops' valid records are kept); the file written
     (None when the model has no searched blend) and the (loop, blend) pairs it set."""
-    from .. import paths
     from ..blend import optimize_blend, search_points, worst_margin
     from ..decisions import read_record, write_blend
 
@@ -69,7 +68,9 @@ def _optimise(m: Model, loops: list[Loop], seed: int) -> tuple[str | None, set[t
     if not weights:
         return None, done
     path = write_blend(m.name, weights, {k: v for k, v in search.items() if k in weights})
-    return path.relative_to(paths.ROOT).as_posix(), done
+    from ..registry import tree_of
+
+    return path.relative_to(tree_of(m.name).root).as_posix(), done
 
 
 def _verify(m: Model, lp: Loop, alphas: dict, seed: int, skip: set[tuple[str, str]]) -> dict[str, str]:

@@ -16,12 +16,12 @@ def configure(p: argparse.ArgumentParser) -> None:
 def model_entry(name: str) -> dict:
     """One model as list prints it: from generated/<name>/manifest.json when that is up to date with models/ and
     templates/ (no CasADi, no model code run), else from the model itself."""
-    from .. import paths
+    from ..build import generated_dir
     from ..errors import FtgcError
     from ..manifest import input_hash, read_manifest
 
     try:
-        doc = read_manifest(paths.GENERATED / name)
+        doc = read_manifest(generated_dir(name))
         lay = doc["layout"]
         if "listing" in lay and doc.get("source_hash") == input_hash(name):
             return {"name": name, **lay["listing"], "interface": lay["interface"]}
@@ -36,15 +36,15 @@ def model_entry(name: str) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .. import paths
     from ..errors import FtgcError
-    from ..scenario_index import NAMES
+    from ..registry import model_names
+    from ..scenario_index import names
 
-    known = sorted(p.parent.name for p in paths.MODELS.glob("*/model.py"))
+    known = model_names()
     if args.model and args.model not in known:
         raise FtgcError(f"unknown model '{args.model}'; known models: {', '.join(known) or '(none)'}")
     doc = {"models": [model_entry(n) for n in ([args.model] if args.model else known)],
-           "scenarios": sorted(NAMES)}
+           "scenarios": names()}
     if args.json:
         print(json.dumps(doc, indent=2))
         return 0

@@ -45,17 +45,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace, plots) -> int:
-    if args.gtm_data is not None:
-        import os
+    from ._data import gtm_data
 
-        from models.gtm.data import find_path
-
-        if find_path(args.gtm_data) is None:
-            from ..errors import DataFileError
-
-            raise DataFileError(f"--gtm-data {args.gtm_data}: no T2_polynomial_aerodatabase.mat there; give the file, "
-                                "a folder holding it, or a GTM_DesignSim checkout (github.com/nasa/GTM_DesignSim)")
-        os.environ["FTGC_GTM_DATA"] = str(args.gtm_data)  # the scenarios resolve the data from here
+    gtm = gtm_data(args.gtm_data)  # a wrong --gtm-data fails before any work
     from ..scenarios import get_scenario, scenario_names
     from ..scenarios.base import write_outputs
 
@@ -92,12 +84,16 @@ def _run(args: argparse.Namespace, plots) -> int:
             raise FtgcError(f"scenario '{s.name}' takes no disturbances; scenarios that do: {', '.join(takes)}")
         params["disturbances"] = dist
     out = check_sim_out(args.out or Path("out") / s.name)  # before the flight: a bad --out loses no work
+    if gtm is not None and "gtm_data" in s.accepts:  # a path on this machine, not part of run.json
+        params_run = {**params, "gtm_data": gtm}
+    else:
+        params_run = params
     import numpy as np
 
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         # a short flight leaves some metric windows empty: NaN metrics (null in metrics.json), not warnings
         warnings.simplefilter("ignore", RuntimeWarning)
-        res = s.run(**params)
+        res = s.run(**params_run)
     if "disturbances" in params:
         params["disturbances"] = dist.cli_args()  # run.json: the flags that rerun it
     files = write_outputs(s, res, out, params, plots=plots)

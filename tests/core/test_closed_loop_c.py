@@ -32,7 +32,7 @@ def assert_same(a, b) -> None:
 @pytest.fixture(scope="module")
 def b747():
     from ftgc_codegen.build import build
-    from ftgc_codegen.scenarios.b747 import b747_trim, operating_inputs
+    from ftgc_codegen.models.b747.scenarios.flights import b747_trim, operating_inputs
 
     build("b747")
     ac, tr = b747_trim()
@@ -69,7 +69,7 @@ def test_approach_with_damage_and_stop_bitwise(b747):
     """Damage with onsets (effectiveness, thrust) and every kind of stuck surface, a constant configuration and a
     stop inside a block: the seed's approach setting, shortened."""
     ac, tr, inputs = b747
-    from ftgc_codegen.scenarios.b747_landing import APPROACH
+    from ftgc_codegen.models.b747.scenarios.landing import APPROACH
 
     inputs = {**inputs, "mode_guidance": 1.0, **APPROACH}
     dmg = "elevator=0.5@2, thrust=0.8@4, rudder=stuck@3, aileron=stuck:2deg@6, aileron=0.8@1"
@@ -242,7 +242,7 @@ def test_what_is_not_stepped_in_c(b747):
 def test_uav_bitwise():
     """A second model (other inputs, no wind inputs, time input) through the same template."""
     from ftgc_codegen.build import build
-    from models.uav.model import TRAJ_DEFAULTS, TRIM
+    from ftgc_codegen.models.uav.model import TRAJ_DEFAULTS, TRIM
 
     build("uav")
     x0 = np.zeros(12)

@@ -38,19 +38,43 @@ def test_generated_c_compiles_warning_free_with_werror(tmp_path):
     assert p.returncode == 0, p.stderr
 
 
-def test_solver_settings_are_compiled_and_recorded(tmp_path):
-    """A loop's RiccatiSettings become its glue's FTGC_RIC_* macros and its manifest entry; generated/ holds only
-    that glue (ftgc_codegen/c/ftgc_riccati.c is compiled from where it is, and listed with its hash)."""
-    import casadi as ca
+SETTINGS_DEMO = """import casadi as ca
 
-    from ftgc_codegen import paths
-    from ftgc_codegen.loop import Loop, RiccatiSettings
-    from ftgc_codegen.model import Model
+from ftgc_codegen.loop import Loop, RiccatiSettings
+from ftgc_codegen.model import Model
 
+
+def define() -> Model:
     x, u = ca.SX.sym("x"), ca.SX.sym("u")
     lp = Loop("lag", [x], [u], -x + u, Q=[1], R=[1], riccati=RiccatiSettings(tol=1e-9, max_chord=3, chord_rho=0.05))
+    return Model("settings_demo", [lp])
+"""
+
+
+@pytest.fixture()
+def user_models(tmp_path):
+    """A user's project folder (models/ beside the shipped ones, as `--models DIR` gives it); forgotten after."""
+    from ftgc_codegen import registry
+
+    def make(name: str, source: str):
+        d = tmp_path / "project" / "models" / name
+        d.mkdir(parents=True)
+        (d / "model.py").write_text(source)
+        registry.use_models(d.parent)
+        return registry.load_model(name)
+
+    yield make
+    registry.use_models(None)
+
+
+def test_solver_settings_are_compiled_and_recorded(tmp_path, user_models):
+    """A loop's RiccatiSettings become its glue's FTGC_RIC_* macros and its manifest entry; generated/ holds only
+    that glue (ftgc_codegen/c/ftgc_riccati.c is compiled from where it is, and listed with its hash)."""
+    from ftgc_codegen import paths
+    from ftgc_codegen.loop import RiccatiSettings
+
     folder = tmp_path / "settings_demo"
-    generate(Model("settings_demo", [lp]), folder)
+    generate(user_models("settings_demo", SETTINGS_DEMO), folder)
     glue = (folder / "settings_demo_lag_riccati.c").read_text()
     for line in ("#define FTGC_RIC_MAX_CHORD 3", "#define FTGC_RIC_CHORD_RHO 0.05", '#include "ftgc_riccati.c"'):
         assert line in glue
@@ -60,7 +84,7 @@ def test_solver_settings_are_compiled_and_recorded(tmp_path):
     assert doc["layout"]["loops"][0]["riccati"] == {**RiccatiSettings().__dict__, "tol": 1e-9, "max_chord": 3,
                                                     "chord_rho": 0.05}
     assert set(doc["layout"]["solver_sources"]) == {"ftgc_codegen/c/ftgc_riccati.c", "ftgc_codegen/c/ftgc_riccati.h"}
-    assert not any(p.read_text().count("static int lyap_core") for p in paths.GENERATED.rglob("*.c"))
+    assert not any(p.read_text().count("static int lyap_core") for p in paths.SHIPPED_GENERATED.rglob("*.c"))
 
 
 def test_c_counts_match_the_manifest():
@@ -84,7 +108,7 @@ def repo(tmp_path):
 
 def test_build_check_fails_after_a_model_change_and_passes_after_rebuild(repo):
     assert run_cli(repo, "build", "--check", "ref_servo").returncode == 0
-    mf = repo / "models" / "ref_servo" / "model.py"
+    mf = repo / "ftgc_codegen" / "models" / "ref_servo" / "model.py"
     mf.write_text(mf.read_text().replace("W2, C, B = 4.0, 0.5, 2.0", "W2, C, B = 4.0, 0.6, 2.0"))
     p = run_cli(repo, "build", "--check", "ref_servo")
     assert p.returncode == 1
@@ -95,7 +119,7 @@ def test_build_check_fails_after_a_model_change_and_passes_after_rebuild(repo):
 
 
 def test_hand_edited_generated_file_is_refused(repo):
-    c = repo / "generated" / "ref_scalar" / "ref_scalar_controller.c"
+    c = repo / "ftgc_codegen" / "generated" / "ref_scalar" / "ref_scalar_controller.c"
     c.write_text(c.read_text().replace("acc -= ", "acc += "))
     from ftgc_codegen import manifest
 
@@ -109,7 +133,7 @@ def test_hand_edited_generated_file_is_refused(repo):
 def test_library_from_other_sources_is_refused(repo):
     assert run_cli(repo, "build", "ref_scalar").returncode == 0
     old = next((repo / "build" / "ref_scalar").glob("*.so"))
-    mf = repo / "models" / "ref_scalar" / "model.py"
+    mf = repo / "ftgc_codegen" / "models" / "ref_scalar" / "model.py"
     mf.write_text(mf.read_text().replace("Q_WEIGHT = 1.0", "Q_WEIGHT = 2.0"))
     assert run_cli(repo, "build", "ref_scalar").returncode == 0
     new = [p for p in (repo / "build" / "ref_scalar").glob("*.so") if p != old]
@@ -132,7 +156,7 @@ def test_library_from_other_sources_is_refused(repo):
 
 
 def test_stale_generated_folder_is_refused_at_load(repo):
-    mf = repo / "models" / "ref_scalar" / "model.py"
+    mf = repo / "ftgc_codegen" / "models" / "ref_scalar" / "model.py"
     mf.write_text(mf.read_text().replace("R_WEIGHT = 1.0", "R_WEIGHT = 3.0"))
     import os
     import sys

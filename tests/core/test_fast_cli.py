@@ -47,8 +47,7 @@ def test_help_and_list_import_nothing_heavy(argv):
 
 def test_list_from_manifests_equals_list_from_models():
     """The manifest's listing (written at generation) against the model loaded now, for every model."""
-    from ftgc_codegen import paths
-    from ftgc_codegen.build import build
+    from ftgc_codegen.build import build, generated_dir
     from ftgc_codegen.codegen import listing
     from ftgc_codegen.commands.list import model_entry
     from ftgc_codegen.registry import load_model, model_names
@@ -59,21 +58,21 @@ def test_list_from_manifests_equals_list_from_models():
         m = load_model(name)
         slow = json.loads(json.dumps({"name": name, **listing(m), "interface": m.interface.to_dict()}))
         assert fast == slow, name
-        assert (paths.GENERATED / name / "manifest.json").exists()
+        assert (generated_dir(name) / "manifest.json").exists()
 
 
 def test_list_of_a_stale_model_loads_it(tmp_path, monkeypatch):
     """A manifest whose source hash differs (models/ edited since) is not trusted: the model is loaded."""
-    from ftgc_codegen import paths
+    from ftgc_codegen import build
     from ftgc_codegen.commands import list as list_cmd
 
     folder = tmp_path / "generated" / "ref_servo"
     folder.mkdir(parents=True)
-    doc = json.loads((paths.GENERATED / "ref_servo" / "manifest.json").read_text())
+    doc = json.loads((build.generated_dir("ref_servo") / "manifest.json").read_text())
     doc["source_hash"] = "0" * 64
     doc["layout"]["listing"]["description"] = "stale"
     (folder / "manifest.json").write_text(json.dumps(doc))
-    monkeypatch.setattr(paths, "GENERATED", tmp_path / "generated")
+    monkeypatch.setattr(build, "generated_dir", lambda m: tmp_path / "generated" / m)
     assert list_cmd.model_entry("ref_servo")["description"] != "stale"
 
 
@@ -87,12 +86,33 @@ def test_casadi_import_is_lazy_in_manifest():
 
 
 def test_scenario_index_is_the_registry():
-    from ftgc_codegen.scenario_index import NAMES
-    from ftgc_codegen.scenarios import SCENARIOS
+    from ftgc_codegen.scenario_index import names
+    from ftgc_codegen.scenarios import load_all
 
-    # the project's scenarios (tests may register throw-away ones in this process)
-    builtin = sorted(n for n, s in SCENARIOS.items() if s.run.__module__.startswith("ftgc_codegen.scenarios."))
-    assert sorted(NAMES) == builtin
+    # the shipped model folders' scenarios (tests may register throw-away ones in this process)
+    builtin = sorted(n for n, s in load_all().items() if s.run.__module__.startswith("ftgc_codegen.models."))
+    assert names() == builtin
+    assert "b747-engine-separation" in builtin and "gtm-trim" in builtin
+
+
+def test_scenario_index_reads_a_users_models_folder(tmp_path):
+    """A scenario a user's model folder registers is listed (read from its source, not imported); a name that is
+    not a literal sends the index to the registry."""
+    from ftgc_codegen.registry import use_models
+    from ftgc_codegen.scenario_index import literal_names, names
+
+    d = tmp_path / "models" / "demo"
+    d.mkdir(parents=True)
+    (d / "model.py").write_text("raise RuntimeError('the index must not import the model')\n")
+    (d / "scenarios.py").write_text("from ftgc_codegen.scenarios.base import Scenario, register\n"
+                                    "register(Scenario('demo-hop', 'a hop', None, 1.0))\n")
+    try:
+        use_models(tmp_path / "models")
+        assert "demo-hop" in names() and "b747-approach" in names()
+    finally:
+        use_models(None)
+    (d / "scenarios.py").write_text("NAME = 'x'\nregister(Scenario(NAME, 'a hop', None, 1.0))\n")
+    assert literal_names(d / "scenarios.py") is None
 
 
 def test_csv_in_one_call_is_the_csv_modules(tmp_path):

@@ -75,23 +75,23 @@ def test_editing_the_aircraft_library_marks_the_models_that_use_it_stale(repo: P
 
 
 def test_editing_a_model_data_file_marks_it_and_its_dependants_stale(repo: Path) -> None:
-    assert _stale_after(repo, "models/uav/data.json") == {"uav", "uav_ndi"}
+    assert _stale_after(repo, "ftgc_codegen/models/uav/data.json") == {"uav", "uav_ndi"}
 
 
 def test_editing_the_solver_or_a_template_marks_every_model_stale(repo: Path) -> None:
     assert _stale_after(repo, "ftgc_codegen/c/ftgc_riccati.c") == set(MODELS)
-    assert _stale_after(repo, "templates/riccati.c.j2") == set(MODELS)
+    assert _stale_after(repo, "ftgc_codegen/templates/riccati.c.j2") == set(MODELS)
 
 
 def test_files_that_do_not_shape_generated_code_are_not_inputs(repo: Path) -> None:
     assert _stale_after(repo, "ftgc_codegen/runtime.py") == set()
     assert _stale_after(repo, "ftgc_codegen/checks.py") == set()  # build reads recorded blend weights
-    assert _stale_after(repo, "models/gtm/README.md") == set()
+    assert _stale_after(repo, "ftgc_codegen/models/gtm/README.md") == set()
 
 
 def test_manifest_records_the_inputs_and_says_what_changed() -> None:
-    doc = manifest.read_manifest(paths.GENERATED / "b747")
-    assert "ftgc_codegen/guidance.py" in doc["inputs"] and "models/b747/data.json" in doc["inputs"]
+    doc = manifest.read_manifest(paths.SHIPPED_GENERATED / "b747")
+    assert "ftgc_codegen/guidance.py" in doc["inputs"] and "ftgc_codegen/models/b747/data.json" in doc["inputs"]
     assert manifest.input_hash("b747", doc["inputs"]) == doc["source_hash"]
     edited = dict(doc, inputs=dict(doc["inputs"], **{"ftgc_codegen/guidance.py": "0" * 64}))
     assert manifest.changed_inputs("b747", edited) == ["ftgc_codegen/guidance.py"]
@@ -113,7 +113,8 @@ def test_import_walk_follows_every_kind_of_import(tmp_path: Path, monkeypatch: p
     }
     for rel, text in files.items():
         (tmp_path / rel).write_text(text)
-    monkeypatch.setattr(manifest.paths, "ROOT", tmp_path)
+    # the walk follows the folders it is told are code (the toolchain, a user's models): here only the made-up one
+    monkeypatch.setattr(manifest, "_roots", lambda: [("pkg", pkg)])
     got = {p.relative_to(tmp_path).as_posix() for p in manifest.imported_files([pkg / "a.py"])}
     assert got == {"pkg/a.py", "pkg/b.py", "pkg/__init__.py", "pkg/c.py", "pkg/d.py", "pkg/sub/__init__.py",
                    "pkg/sub/e.py", "pkg/f.py"}
@@ -125,7 +126,7 @@ def test_casadi_is_pinned_to_the_version_generated_code_is_made_with() -> None:
     spec = [d.replace(" ", "") for d in deps if re.match(r"casadi\b", d)]
     assert spec == [f"casadi=={manifest.CASADI_VERSION}"]  # pip cannot install another CasADi beside ftgc
     for m in MODELS:
-        assert manifest.read_manifest(paths.GENERATED / m)["casadi_version"] == manifest.CASADI_VERSION
+        assert manifest.read_manifest(paths.SHIPPED_GENERATED / m)["casadi_version"] == manifest.CASADI_VERSION
 
 
 def test_another_casadi_does_not_make_committed_code_stale(monkeypatch: pytest.MonkeyPatch) -> None:

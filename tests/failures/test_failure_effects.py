@@ -105,9 +105,9 @@ def test_wing_increments_forces_and_moments(b747, b747_trim):
 
 
 def test_right_wing_damage_rolls_right_yaws_right(b747, b747_trim):
-    """scenarios.b747_failures.wing_damage: a right-wing lift loss Delta CL at span station eta rolls right by
-    Delta Cl = -Delta CL eta / 2 > 0, its drag yaws right by Delta Cn = Delta CD eta / 2 > 0."""
-    from ftgc_codegen.scenarios.b747_failures import WING_ETA, wing_damage
+    """wing_damage (models/b747/scenarios/failures.py): a right-wing lift loss Delta CL at span station eta rolls
+    right by Delta Cl = -Delta CL eta / 2 > 0, its drag yaws right by Delta Cn = Delta CD eta / 2 > 0."""
+    from ftgc_codegen.models.b747.scenarios.failures import WING_ETA, wing_damage
 
     x, u = b747_trim.x, b747_trim.u
     qSb = _qS(b747, x) * b747.b

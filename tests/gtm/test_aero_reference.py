@@ -12,6 +12,8 @@ import scipy.io
 from gtm_skip import GTM_PATH, needs_gtm
 from scipy.interpolate import RegularGridInterpolator
 
+from ftgc_codegen.models.gtm import data as gtm_data
+
 pytestmark = needs_gtm
 
 SURF = (
@@ -139,9 +141,10 @@ def ref() -> Reference:
 def model():
     import casadi as ca
 
-    from models.gtm import aero
+    from ftgc_codegen.models.gtm import aero
 
-    return aero.aero_function(), ca.DM(aero.table_vector())  # DM once: numpy->DM per call costs ~12 ms
+    # DM once: numpy->DM per call costs ~12 ms
+    return aero.aero_function(), ca.DM(aero.table_vector(gtm_data.load(GTM_PATH)))
 
 
 def _random_points(n: int, rng: np.random.Generator) -> list[tuple]:
@@ -184,7 +187,7 @@ def test_casadi_equals_numpy_reference(ref: Reference, model) -> None:
 
 def test_table_vector_is_parametric(model) -> None:
     """The Function takes the tables as an input: changing the vector changes the output (nothing baked in)."""
-    from models.gtm import aero
+    from ftgc_codegen.models.gtm import aero
 
     fn, vec = model
     blank = np.array(vec).ravel()

@@ -14,13 +14,13 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 import pytest
-from gtm_skip import needs_gtm
+from gtm_skip import GTM_PATH, needs_gtm
 
-from models.gtm import data
+from ftgc_codegen.models.gtm import data
 
 pytestmark = needs_gtm
 ROOT = Path(__file__).resolve().parents[2]
-SCAN_DIRS = ("models", "ftgc_codegen", "generated", "templates")
+SCAN_DIRS = ("ftgc_codegen",)  # the shipped models, generated code and templates live inside it
 SKIP_PARTS = {"__pycache__", ".venv", "build", ".git"}
 FLOAT = re.compile(r"(?<![\w.])[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
 MIN_SIG_EXACT = 7  # a literal that is exactly a table value (e.g. the 7-digit damage increments)
@@ -28,7 +28,7 @@ MIN_SIG = 8  # a literal that is a table value rounded to the literal's precisio
 
 
 def _table_values() -> np.ndarray:
-    d = data.load()
+    d = data.load(GTM_PATH)
     vals = [v.ravel() for k, v in d.arrays.items() if k.endswith(".data") or k.startswith("flaps.")]
     v = np.concatenate(vals)
     v = v[v != 0]
@@ -82,7 +82,7 @@ class _Matcher:
 
 
 def _generated_gtm_c(tmp_path: Path) -> Path:
-    from models.gtm import aero
+    from ftgc_codegen.models.gtm import aero
 
     f = aero.aero_function()
     out = tmp_path / "gtm_aero_codegen.c"
@@ -90,7 +90,7 @@ def _generated_gtm_c(tmp_path: Path) -> Path:
     cg.add(f)
     cg.add(f.jacobian())
     try:  # the whole plant f(x, u, p, tables) when the shared rigid-body equations are there
-        from models.gtm.aircraft import make_aircraft
+        from ftgc_codegen.models.gtm.aircraft import make_aircraft
 
         cg.add(make_aircraft(np.zeros(aero.N_TABLES)).plant_function())
     except ImportError:

@@ -6,6 +6,8 @@ Everything that needs NASA's tables skips, with the reason, when the .mat is abs
 
 from __future__ import annotations
 
+import os
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -13,29 +15,32 @@ import scipy.linalg as sl
 
 from ftgc_codegen.errors import DataFileError
 from ftgc_codegen.factor import augment, factorise, weights
-from models.gtm.data import HOW_TO_GET, find_path
+from ftgc_codegen.models.gtm.data import HOW_TO_GET, find_path
 
 DEG = np.pi / 180.0
-needs_gtm = pytest.mark.skipif(find_path() is None, reason=f"NASA GTM database not found: {HOW_TO_GET}")
+GTM_PATH = find_path(os.environ.get("FTGC_GTM_DATA"))  # the tests' edge (conftest.py defaults it); passed on
+needs_gtm = pytest.mark.skipif(GTM_PATH is None, reason=f"NASA GTM database not found: {HOW_TO_GET}")
 
 
 @pytest.fixture(scope="module")
 def G():
     from ftgc_codegen.build import build
-    from ftgc_codegen.scenarios import gtm
+    from ftgc_codegen.models.gtm import scenarios as gtm
 
     build("gtm")
+    if GTM_PATH is not None:
+        gtm.setup(GTM_PATH)  # later calls without a path (fly) reuse this setup
     return gtm
 
 
 @pytest.fixture(scope="module")
 def setup(G):
-    return G.setup()
+    return G.setup(GTM_PATH)
 
 
 @pytest.fixture(scope="module")
 def model():
-    from models.gtm.model import define
+    from ftgc_codegen.models.gtm.model import define
 
     return define()
 
@@ -52,7 +57,7 @@ def _lqr(Aa: np.ndarray, Ba: np.ndarray, Qa: np.ndarray, R: np.ndarray) -> np.nd
 
 
 def _inputs(G, s, ctrl, x: np.ndarray) -> np.ndarray:
-    from models.gtm.model import MEASURED
+    from ftgc_codegen.models.gtm.model import MEASURED
 
     v = G.controller_inputs(s, ctrl.input_names)
     idx = {n: k for k, n in enumerate(ctrl.input_names)}
@@ -63,7 +68,7 @@ def _inputs(G, s, ctrl, x: np.ndarray) -> np.ndarray:
 
 def _theta(ctrl, inp: np.ndarray) -> list[float]:
     """The sp loop's parameters from the controller inputs (the glue of models/gtm/model.py)."""
-    from models.gtm.design import DESIGN_PARAMS
+    from ftgc_codegen.models.gtm.design import DESIGN_PARAMS
 
     idx = {n: k for k, n in enumerate(ctrl.input_names)}
     return [float(inp[idx[n]]) for n in DESIGN_PARAMS]
@@ -157,8 +162,8 @@ def test_gamma_zero_is_the_baseline_sdre(G, setup, model) -> None:
 # --- the state-dependent Lyapunov equation (eq. 5.17) -----------------------------------------------------------------
 @needs_gtm
 def test_lyapunov_solution_matches_scipy_at_frozen_points(setup, model, G) -> None:
-    from models.gtm import mrac
-    from models.gtm.model import Q_REF
+    from ftgc_codegen.models.gtm import mrac
+    from ftgc_codegen.models.gtm.model import Q_REF
 
     sp = model.loop("sp")
     fn = _sdc_fn(sp)
@@ -193,7 +198,7 @@ def test_lyapunov_solution_matches_scipy_at_frozen_points(setup, model, G) -> No
 @pytest.fixture(scope="module")
 def long_run(G):
     """60 s with damage case 6 from t = 0: an alpha doublet from 5 s, then 45 s of hold (the seed's doublet)."""
-    if find_path() is None:
+    if GTM_PATH is None:
         pytest.skip(f"NASA GTM database not found: {HOW_TO_GET}")
     return G.fly(60.0, G.alpha_doublet, damage="case=6", gamma=G.GAMMA, sigma=G.SIGMA)
 
@@ -257,8 +262,8 @@ def test_envelope_contains_design_coefficients(setup, model) -> None:
     """The loops' envelope (round numbers in model.py) holds the design coefficients of the healthy aircraft and of
     damage case 6 at their alpha = 3 deg trims, so `ftgc-gen check gtm` covers both."""
     from ftgc_codegen.aircraft.trim import trim
-    from models.gtm.aircraft import KT
-    from models.gtm.design import design_values
+    from ftgc_codegen.models.gtm.aircraft import KT
+    from ftgc_codegen.models.gtm.design import design_values
 
     ac = setup.ac
     env = model.loop("sp").envelope.ranges
@@ -271,10 +276,10 @@ def test_envelope_contains_design_coefficients(setup, model) -> None:
 
 
 def test_scenarios_without_data_raise_one_line(monkeypatch, tmp_path) -> None:
-    from ftgc_codegen.scenarios import gtm
+    from ftgc_codegen.models.gtm import scenarios as gtm
 
-    monkeypatch.setenv("FTGC_GTM_DATA", str(tmp_path / "nowhere"))
     monkeypatch.setattr(gtm, "_SETUP", {})
-    with pytest.raises(DataFileError) as exc:
-        gtm.setup()
-    assert "\n" not in str(exc.value) and "GTM_DesignSim" in str(exc.value)
+    for where in (tmp_path / "nowhere", None):  # a wrong path; none (the environment is not read below the CLI)
+        with pytest.raises(DataFileError) as exc:
+            gtm.setup(where)
+        assert "\n" not in str(exc.value) and "GTM_DesignSim" in str(exc.value)

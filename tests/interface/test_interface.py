@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import subprocess
 import sys
 
@@ -14,9 +15,9 @@ import pytest
 
 from ftgc_codegen.aircraft import rigid_body as rb
 from ftgc_codegen.aircraft.base import STATE_NAMES
-from ftgc_codegen.build import generated_dir
+from ftgc_codegen.build import docs_page, generated_dir
 from ftgc_codegen.errors import ModelDefinitionError
-from ftgc_codegen.interface import _STATE_DOC, UNITS, Declarations, docs_page, inp, out, par, render_markdown
+from ftgc_codegen.interface import _STATE_DOC, UNITS, Declarations, inp, out, par, render_markdown
 from ftgc_codegen.loop import Auto, Envelope, Loop
 from ftgc_codegen.manifest import read_manifest
 from ftgc_codegen.model import Controller, Model
@@ -97,7 +98,7 @@ def test_bad_declarations_are_refused(change, message):
 
 
 def test_plant_declarations_must_agree_with_the_aircraft():
-    from models.b747.signals import SIGNALS
+    from ftgc_codegen.models.b747.signals import SIGNALS
 
     m = load_model("b747")
     bad_unit = [dataclasses.replace(SIGNALS.plant_inputs[0], unit="rad"), *SIGNALS.plant_inputs[1:]]
@@ -149,13 +150,14 @@ def test_declared_surface_conventions_are_the_aircraft_s_own(model, alt, speed):
 
 @pytest.mark.gtm
 def test_declared_gtm_surface_conventions_on_nasa_tables():
-    from models.gtm.data import find_path
+    from ftgc_codegen.models.gtm.data import find_path
 
-    if find_path() is None:
+    path = find_path(os.environ.get("FTGC_GTM_DATA"))
+    if path is None:
         pytest.skip("NASA GTM database not found")
-    from ftgc_codegen.scenarios.gtm import setup
+    from ftgc_codegen.models.gtm.scenarios import setup
 
-    s = setup()
+    s = setup(path)
     J = _jacobian(s.ac, s.trim.x, s.trim.u, [0.0, 0.0], [s.ac.table_dm()])
     assert _check_conventions("gtm", J) >= 7  # four elevator segments, stabilizer, aileron, rudder
 

@@ -30,9 +30,9 @@ def _ci(tmp_path: Path, fail: str) -> tuple[int, list[str]]:
 
 
 def test_ci_runs_test_check_and_sanitize_and_stops_at_the_first_failure(tmp_path: Path) -> None:
-    assert _ci(tmp_path / "ok", fail="-") == (0, ["test", "check", "sanitize"])
+    assert _ci(tmp_path / "ok", fail="-") == (0, ["test", "test-wheel", "check", "sanitize"])
     rc, ran = _ci(tmp_path / "bad", fail="check")
-    assert rc != 0 and ran == ["test", "check"]
+    assert rc != 0 and ran == ["test", "test-wheel", "check"]
 
 
 def test_the_make_targets_run_the_gates_in_order(tmp_path: Path) -> None:
@@ -45,8 +45,7 @@ def test_the_make_targets_run_the_gates_in_order(tmp_path: Path) -> None:
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stderr
     plan = [ln.replace(f"{venv}/bin/", "") for ln in p.stdout.splitlines() if ln.startswith(str(venv))]
-    assert plan == ["ruff check ftgc_codegen models tests", "ftgc-gen build --check", "pytest -q -n 2",
-                    "ftgc-gen check",
+    assert plan == ["ruff check ftgc_codegen tests", "ftgc-gen build --check", "pytest -q -n 2", "ftgc-gen check",
                     "python -m ftgc_codegen.fuzz werror", "python -m ftgc_codegen.fuzz sanitize"], plan
 
 
@@ -56,7 +55,7 @@ def repo(tmp_path: Path) -> Path:
 
 
 def test_build_check_over_all_models_names_a_corrupted_generated_file(repo: Path) -> None:
-    c = repo / "generated" / "ref_blend" / "ref_blend_coupled_riccati.c"
+    c = repo / "ftgc_codegen" / "generated" / "ref_blend" / "ref_blend_coupled_riccati.c"
     raw = bytearray(c.read_bytes())
     raw[len(raw) // 2] ^= 0x01  # one flipped bit, as a bad checkout or disk would leave it
     c.write_bytes(bytes(raw))
@@ -66,7 +65,7 @@ def test_build_check_over_all_models_names_a_corrupted_generated_file(repo: Path
 
 
 def test_build_check_over_all_models_names_a_stale_model(repo: Path) -> None:
-    mf = repo / "models" / "ref_scalar" / "model.py"
+    mf = repo / "ftgc_codegen" / "models" / "ref_scalar" / "model.py"
     mf.write_text(mf.read_text().replace("R_WEIGHT = 1.0", "R_WEIGHT = 2.0"))
     p = run_cli(repo, "build", "--check")
     assert p.returncode == 1 and "Traceback" not in p.stderr

@@ -25,7 +25,7 @@ FUZZ = settings(max_examples=N, deadline=None, derandomize=bool(os.environ.get("
 
 @pytest.fixture(scope="module")
 def b747():
-    from models.b747.aircraft import make_aircraft
+    from ftgc_codegen.models.b747.aircraft import make_aircraft
 
     return make_aircraft()
 

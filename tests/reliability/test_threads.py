@@ -10,7 +10,7 @@ import threading
 
 import numpy as np
 
-from models.ref_scalar.model import Q_WEIGHT, R_WEIGHT
+from ftgc_codegen.models.ref_scalar.model import Q_WEIGHT, R_WEIGHT
 
 THREADS = 4
 STEPS = 20_000  # per thread: 80 000 steps in all, as in the issue

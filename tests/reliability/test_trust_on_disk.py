@@ -81,11 +81,11 @@ def test_an_edited_layout_is_refused_not_trusted(tmp_path: Path, edit) -> None:
     edits is in docs/errors.md: layout-buffers-shrunk, layout-inputs-reordered)."""
     import shutil
 
-    from ftgc_codegen import paths
+    from ftgc_codegen.build import generated_dir
     from ftgc_codegen.manifest import read_manifest, verify_files
 
     folder = tmp_path / "ref_servo"
-    shutil.copytree(paths.GENERATED / "ref_servo", folder)
+    shutil.copytree(generated_dir("ref_servo"), folder)
     verify_files(folder, read_manifest(folder))  # as generated: accepted
     doc = json.loads((folder / "manifest.json").read_text())
     edit(doc["layout"])
