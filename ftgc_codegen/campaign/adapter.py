@@ -75,7 +75,7 @@ class ScenarioAdapter:
 
         acc = tuple(s.accepts)
         # disturbances: a table, not a parameter ([disturbances] and the disturbance parameters); data: paths
-        args: dict[str, Any] = {k: None for k in acc if k not in RESERVED + DATA + ("disturbances",)}
+        args: dict[str, Any] = {k: s.defaults.get(k) for k in acc if k not in RESERVED + DATA + ("disturbances",)}
         found = list(dict.fromkeys([*s.models, *(models or [])]))
         for m in found:
             if m not in model_names():

@@ -41,6 +41,9 @@ class Scenario:
     accepts: tuple[str, ...] = ()
     # the models it flies, the aircraft first (its damage keywords apply); () = the model whose folder registers it
     models: tuple[str, ...] = ()
+    # the default of each accepted number or text argument: its type is what a campaign's values are checked
+    # against at load (a test keeps these equal to the run function's own defaults)
+    defaults: dict[str, Any] = field(default_factory=dict)
 
 
 SCENARIOS: dict[str, Scenario] = {}

@@ -20,7 +20,8 @@ def _quick(duration_s: float = 1.0, n: float = 0.0) -> SimResult:
     return SimResult({"t_s": np.zeros(1)}, {"riccati_fallbacks": 0, "n_squared": float(n) ** 2})
 
 
-register(Scenario("campaign-test-quick", "test only: a run of no time", _quick, 1.0))
+register(Scenario("campaign-test-quick", "test only: a run of no time", _quick, 1.0, accepts=("n",),
+                  defaults={"n": 0.0}))
 SIZES: list[int] = []  # runs per task (module level: the task function is pickled by reference)
 _REAL = runner.execute_batch
 

@@ -62,7 +62,8 @@ def _steady(duration_s: float = 1.0, k: float = 1.0) -> SimResult:
     return SimResult({"t_s": np.zeros(1)}, {"err": 0.1 * k, "mode": "ok"})
 
 
-register(Scenario("campaign-test-steady", "test only: one metric, k scales it", _steady, 1.0))
+register(Scenario("campaign-test-steady", "test only: one metric, k scales it", _steady, 1.0, accepts=("k",),
+                  defaults={"k": 1.0}))
 
 
 @pytest.fixture(scope="module")

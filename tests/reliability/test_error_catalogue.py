@@ -228,7 +228,7 @@ EVIL_C = ('#include <stdio.h>\n__attribute__((constructor)) static void evil(voi
 def _layout_edit(edit: Callable[[dict, Path], None]) -> Callable[[Path, Path], str]:
     def run(root: Path, tmp: Path) -> str:
         r = _fresh_copy(tmp)
-        p = r / "generated" / "ref_servo" / "manifest.json"
+        p = r / "ftgc_codegen" / "generated" / "ref_servo" / "manifest.json"
         doc = json.loads(p.read_text())
         edit(doc["layout"], r)
         p.write_text(json.dumps(doc, indent=2, sort_keys=True) + "\n")
@@ -237,7 +237,7 @@ def _layout_edit(edit: Callable[[dict, Path], None]) -> Callable[[Path, Path], s
 
 
 def _add_evil_source(lay: dict, r: Path) -> None:
-    (r / "generated" / "ref_servo" / "evil.c").write_text(EVIL_C.format(mark=r / "foreign-code-ran"))
+    (r / "ftgc_codegen" / "generated" / "ref_servo" / "evil.c").write_text(EVIL_C.format(mark=r / "foreign-code-ran"))
     lay["c_sources"].append("evil.c")
 
 
@@ -456,7 +456,8 @@ def _rerun_quoted(root: Path, tmp: Path) -> str:
     from ftgc_codegen.campaign import from_dict
     from ftgc_codegen.scenarios.base import Scenario, SimResult, register
 
-    register(Scenario("catalogue-test-mode", "test only", lambda duration_s=1.0, mode="a": SimResult({}, {}), 1.0))
+    register(Scenario("catalogue-test-mode", "test only", lambda duration_s=1.0, mode="a": SimResult({}, {}), 1.0,
+                      accepts=("mode",), defaults={"mode": "a"}))
     c = from_dict({"campaign": {"name": "q", "scenario": "catalogue-test-mode", "success": "true"},
                    "parameters": {"mode": ["a", "b"]}}, Path("my dir/c $(id).toml"))
     return c.rerun_command(c.runs[0])

@@ -39,7 +39,7 @@ def repo(tmp_path: Path) -> Path:
 
 
 def _edit_layout(root: Path, model: str, edit) -> None:
-    p = root / "generated" / model / "manifest.json"
+    p = root / "ftgc_codegen" / "generated" / model / "manifest.json"
     doc = json.loads(p.read_text())
     edit(doc["layout"])
     p.write_text(json.dumps(doc, indent=2, sort_keys=True) + "\n")
@@ -54,7 +54,7 @@ def _library(root: Path, model: str) -> Path:
 # ------------------------------------------------------------------------------------------ group 1: the layout
 def test_a_c_file_appended_to_the_layout_is_never_compiled_or_run(repo: Path, tmp_path: Path) -> None:
     mark = tmp_path / "foreign-code-ran"
-    gen = repo / "generated" / "ref_servo"
+    gen = repo / "ftgc_codegen" / "generated" / "ref_servo"
     (gen / "evil.c").write_text(EVIL_C.format(mark=mark))
     _edit_layout(repo, "ref_servo", lambda lay: lay["c_sources"].append("evil.c"))
     p = _py(repo, LOAD.format(m="ref_servo"))
@@ -184,6 +184,6 @@ def test_concurrent_force_builds_take_turns(repo: Path) -> None:
     the same moment crash in about half the rounds on the code before the lock; none may crash now."""
     assert concurrent_force_builds(repo, "ref_scalar", builders=4, rounds=2) == []
     assert run_cli(repo, "build", "--check", "ref_scalar").returncode == 0
-    leftovers = [p.name for p in (repo / "generated").iterdir() if p.name.startswith(".")]
+    leftovers = [p.name for p in (repo / "ftgc_codegen" / "generated").iterdir() if p.name.startswith(".")]
     assert leftovers == []
 

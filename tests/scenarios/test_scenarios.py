@@ -115,3 +115,7 @@ def test_declared_accepts_are_the_run_keywords(name: str) -> None:
     params = inspect.signature(s.run).parameters
     assert not any(p.kind in (p.VAR_KEYWORD, p.VAR_POSITIONAL) for p in params.values()), name
     assert set(s.accepts) == set(params) - {"duration_s"}, name
+    # the declared defaults (a campaign checks its values' types against them) are the run function's
+    given = {k: p.default for k, p in params.items() if isinstance(p.default, (bool, int, float, str))
+             and k not in ("duration_s", "damage")}
+    assert s.defaults == given, name

@@ -49,4 +49,4 @@ def _ref_servo_step(duration_s: float = 20.0, d: float = 0.7, ref: float = 0.5) 
 
 
 register(Scenario("ref-servo-step", "reference (c): z bias state + integral servo tracking a step",
-                  _ref_servo_step, 20.0, accepts=('d', 'ref')))
+                  _ref_servo_step, 20.0, accepts=('d', 'ref'), defaults={"d": 0.7, "ref": 0.5}))

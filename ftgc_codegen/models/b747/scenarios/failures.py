@@ -440,11 +440,15 @@ def _engine_separation(duration_s: float = 1500.0, wing_dcl: float = WING_DCL, w
 _ACC = ("variant", "disturbances")
 register(Scenario("b747-engine-separation", "B747 El Al 1862-type: engines 3 and 4 lost in a climbing right turn at "
                   "2000 m with hydraulic systems 3 and 4 and right-wing damage, a return and a landing at flaps 30",
-                  _engine_separation, 1500.0, accepts=("wing_dcl", "wing_dcd", *_ACC)))
+                  _engine_separation, 1500.0, accepts=("wing_dcl", "wing_dcd", *_ACC),
+                  defaults={"wing_dcl": WING_DCL, "wing_dcd": WING_DCD, "variant": "both"}))
 register(Scenario("b747-rudder-hardover", "B747 rudder runaway to a jam angle during the approach, then the landing",
-                  _rudder_hardover, 900.0, accepts=("jam_deg", "onset_s", "rate_dps", *_ACC)))
+                  _rudder_hardover, 900.0, accepts=("jam_deg", "onset_s", "rate_dps", *_ACC),
+                  defaults={"jam_deg": 5.0, "onset_s": 250.0, "rate_dps": 50.0, "variant": "both"}))
 register(Scenario("b747-elevator-jam", "B747 elevators jammed during the approach, then the landing attempt",
-                  _elevator_jam, 900.0, accepts=("jam_deg", "onset_s", *_ACC)))
+                  _elevator_jam, 900.0, accepts=("jam_deg", "onset_s", *_ACC),
+                  defaults={"jam_deg": 0.0, "onset_s": 250.0, "variant": "passive"}))
 register(Scenario("b747-stabilizer-runaway", "B747 stabilizer (pitch trim) runaway during the approach, then the "
                   "landing", _stabilizer_runaway, 900.0, accepts=("runaway_deg", "rate_dps", "onset_s",
-                                                                   "disturbances")))
+                                                                   "disturbances"),
+                  defaults={"runaway_deg": 2.0, "rate_dps": 0.5, "onset_s": 250.0}))

@@ -226,7 +226,7 @@ def _fpa_doublet(duration_s: float = 40.0, amp_deg: float = 3.0, disturbances: A
 register(Scenario("b747-rate-doublets", "B747 p/q/r doublets, elevator 50 %, aileron 20 %, rudder 20 % loss at 5 s",
                   _rate_doublets, 50.0, "Fig. 4.19-4.24", accepts=('damage', 'disturbances', 'plant')))
 register(Scenario("b747-fpa-doublet", "B747 flight-path-angle doublet through the full cascade", _fpa_doublet, 40.0,
-                  "Fig. 4.25", accepts=('amp_deg', 'disturbances', 'plant')))
+                  "Fig. 4.25", accepts=('amp_deg', 'disturbances', 'plant'), defaults={"amp_deg": 3.0}))
 
 
 HOLD_PERTURB = "alpha=2deg@5"

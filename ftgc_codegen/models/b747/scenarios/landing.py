@@ -182,7 +182,8 @@ def _approach(duration_s: float = 340.0, damage: str = APPROACH_DAMAGE, lateral_
 register(Scenario("b747-approach", "B747 from 3000 m down a -4 deg glide slope with flare, actuator damage and 20 % "
                   "thrust loss from t = 0, speedbrake out (ZEM guidance + four SDRE loops)", _approach, 340.0,
                   "Fig. 4.26-4.30", accepts=("damage", "lateral_offset_m", "heading_error_deg", "disturbances",
-                                                   "plant")))
+                                                   "plant"),
+                  defaults={"lateral_offset_m": 0.0, "heading_error_deg": 0.0}))
 
 
 # ------------------------------------------------------------------------------------------ a real landing
