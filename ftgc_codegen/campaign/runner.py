@@ -140,10 +140,12 @@ def _client(scheduler: str | None, workers: int, connect_timeout_s: float) -> tu
             raise FtgcError(f"cannot reach the Dask scheduler at {scheduler}: {first}") from None
     import dask
 
-    # the scheduler's HTTP server (it always starts one) answers only /health: no dashboard, no state to read
+    # the scheduler's HTTP server (it always starts one) answers only /health: no dashboard, no state to read; on
+    # a free port of 127.0.0.1 (its default 8787, when another cluster holds it, costs a warning on stderr)
     with dask.config.set({"distributed.scheduler.http.routes": ["distributed.http.health"]}):
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                                protocol="tls://", security=Security.temporary(), dashboard_address=None,
+                               scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
                                silence_logs=logging.ERROR)
     return Client(cluster), cluster
 
