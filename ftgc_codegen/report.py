@@ -162,7 +162,9 @@ def _failure_landing(m: dict, v: str) -> tuple[bool | None, str]:
     return ok, (nums + f"; lateral {lat:.1f} m (<= 10), bank {bank:.1f} deg (<= 5), max bank after the failure "
                 f"{g['max_abs_bank_after_onset_deg']:.1f} deg, lowest airspeed {g['min_airspeed_after_onset_mps']:.1f}"
                 f" m/s; surfaces at a stop: elevator {g['elevator_position_saturated_s']:.0f} s, aileron "
-                f"{g['aileron_position_saturated_s']:.0f} s, rudder {g['rudder_position_saturated_s']:.0f} s")
+                f"{g['aileron_position_saturated_s']:.0f} s, rudder {g['rudder_position_saturated_s']:.0f} s; after "
+                f"the failure the path loop's alpha command at its limit {g['alpha_cmd_at_limit_after_onset_s']:.0f} s,"
+                f" the throttle idle more than 10 m below the path {g['throttle_idle_below_path_after_onset_s']:.0f} s")
 
 
 def _margin(m: dict, which: str) -> str:
@@ -193,8 +195,11 @@ def _elal_margin(m: dict) -> tuple[bool | None, str]:
 
 for _v in ("passive", "informed"):
     claim("b747-rudder-hardover", f"{_v}: {FAILURE_LANDING}",
-          if_not="the jammed rudder's yawing moment is held by sideslip and its roll by the aileron: see the "
-                 "final-approach trim margin in the numbers of the passive claim's metrics")(
+          if_not="not the lateral trim (the roll-margin claim holds) but the path: after the jam the path loop's "
+                 "alpha command sits at its limit (12 deg, the numbers) while the airspeed sags below the 71.6 m/s "
+                 "final speed, and with alpha at its limit no loop adds thrust for the path (the speed loop holds the "
+                 "speed on the throttle; passive: it idles the throttle below the path); a total-energy coupling of "
+                 "throttle and path is the next step")(
         lambda m, v=_v: _failure_landing(m, v))
 
 

@@ -273,7 +273,32 @@ def _approach_failure(damage: str, onset: float, duration_s: float, disturbances
     m["configuration_events"] = "; ".join(f"{e} at {t:.0f} s" for t, e in sched.events)
     m.update(_surface_saturation(m, stuck))
     m.update(_after_onset(s, onset))
+    m.update(_energy_after_onset(r, onset))
     return s, m
+
+
+def _path_alpha_limit() -> float:
+    """The path loop's largest alpha command [rad] (its declared u_hi, models/b747/model.py)."""
+    from ..registry import load_model
+
+    lp = load_model("b747").loop("path")
+    return float(lp.u_hi[lp.u_names.index("alpha")])  # the loop's input alpha is the controller's alpha_cmd
+
+
+def _energy_after_onset(r: dict, onset: float) -> dict[str, float]:
+    """Whether the path was lost for energy: time from the onset with the path loop's alpha command at its limit,
+    and time with the throttle at idle while more than 10 m below the glide path (the speed loop holds the speed on
+    the throttle and the path loop the path on alpha: with alpha at its limit nothing adds thrust for the path)."""
+    t = r["t_s"]
+    after = t >= onset
+    if not after.any():
+        return {"alpha_cmd_at_limit_after_onset_s": float("nan"), "throttle_idle_below_path_after_onset_s":
+                float("nan")}
+    dt = float(t[1] - t[0])
+    at_lim = r["ctrl_alpha_cmd"] >= _path_alpha_limit() - 0.01 * DEG
+    idle_low = (r["ctrl_throttle"] <= 0.01) & (r["ctrl_gs_above_m"] < -10.0)
+    return {"alpha_cmd_at_limit_after_onset_s": float(at_lim[after].sum() * dt),
+            "throttle_idle_below_path_after_onset_s": float(idle_low[after].sum() * dt)}
 
 
 def _rudder_hardover(duration_s: float = 900.0, jam_deg: float = 5.0, onset_s: float = 250.0,
@@ -416,6 +441,7 @@ def _elal_flight(damage: str, duration_s: float, disturbances: Any, informed: bo
         m["estimated_trim_failures"] = st["sched"].trim_failures
     m.update(_surface_saturation(m, ()))
     m.update(_after_onset(s, ELAL_FAIL_S))
+    m.update(_energy_after_onset(r, ELAL_FAIL_S))
     return s, m
 
 

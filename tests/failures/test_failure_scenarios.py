@@ -67,3 +67,22 @@ def test_variant_errors():
 
     with pytest.raises(FtgcError, match="variant"):
         get_scenario("b747-elevator-jam").run(duration_s=1.0, variant="clairvoyant")
+
+
+def test_energy_metrics_count_alpha_at_its_limit_and_idle_throttle_below_the_path():
+    """The failure landings' energy figures on a made-up record: alpha at the path loop's declared limit for 2 s
+    after the onset, the throttle idle 10+ m below the path for 1 s of them (the same seconds before the onset
+    are not counted)."""
+    from ftgc_codegen.scenarios.b747_failures import _energy_after_onset, _path_alpha_limit
+
+    t = np.arange(0.0, 10.0, 0.02)
+    lim = _path_alpha_limit()
+    assert abs(lim - np.radians(12.0)) < 1e-12  # models/b747/model.py, the path loop's u_hi
+    alpha = np.where((t >= 2.0) & (t < 3.0) | (t >= 6.0) & (t < 8.0), lim, 0.1)
+    thr = np.where((t >= 6.0) & (t < 7.0) | (t < 1.0), 0.0, 0.3)
+    gs = np.where(t >= 6.0, -20.0, -20.0)
+    m = _energy_after_onset({"t_s": t, "ctrl_alpha_cmd": alpha, "ctrl_throttle": thr, "ctrl_gs_above_m": gs}, 5.0)
+    assert m["alpha_cmd_at_limit_after_onset_s"] == pytest.approx(2.0, abs=0.03)
+    assert m["throttle_idle_below_path_after_onset_s"] == pytest.approx(1.0, abs=0.03)
+    late = _energy_after_onset({"t_s": t, "ctrl_alpha_cmd": alpha, "ctrl_throttle": thr, "ctrl_gs_above_m": gs}, 20.0)
+    assert np.isnan(late["alpha_cmd_at_limit_after_onset_s"])
