@@ -123,7 +123,7 @@ def cli_rows(repeat: int) -> list[tuple]:
             ("ratio", 0, 0, "list / import numpy", li[0] / n[0], np.nan, np.nan, "")]
 
 
-def campaign_rows(runs: int = 24, workers: int = 2) -> list[tuple]:
+def campaign_rows(runs: int = 60, workers: int = 2) -> list[tuple]:
     import os
 
     from .campaign import load_campaign, run_campaign
@@ -148,10 +148,14 @@ def campaign_rows(runs: int = 24, workers: int = 2) -> list[tuple]:
     return [("campaign", 0, 0, "one approach run alone [s]", one, one, one, f"cpu {one_cpu:.2f} s"),
             ("campaign", 0, 0, "runs per minute [/min]", s.runs_per_minute, np.nan, np.nan,
              f"{s.executed} runs on {s.workers} workers in {s.wall_s:.1f} s, cluster start included"),
+            ("campaign", 0, 0, "runs per minute, workers up [/min]", s.flying_runs_per_minute, np.nan, np.nan,
+             f"the same {s.executed} runs: first task submitted to last row ({s.flying_s:.1f} s)"),
             ("campaign", 0, 0, "run wall inside a worker [s]", *_stats(wall), "includes waiting for a core"),
             ("campaign", 0, 0, "run cpu inside a worker [s]", *_stats(cpu), "first run per worker: imports"),
             ("ratio", 0, 0, "campaign runs/min / ideal", s.runs_per_minute / ideal, np.nan, np.nan,
              f"ideal {ideal:.0f}/min = workers x 60 / one run alone; load {load:.1f}"),
+            ("ratio", 0, 0, "campaign runs/min, workers up / ideal", s.flying_runs_per_minute / ideal, np.nan,
+             np.nan, "the batching and the workers' kept libraries, without the cluster's start"),
             ("ratio", 0, 0, "campaign run cpu alone / in worker", one_cpu / float(np.median(cpu)), np.nan, np.nan,
              "1 = no overhead inside the worker")]
 
@@ -185,4 +189,5 @@ def perf_rows(repeat: int) -> list[tuple]:
 
 TARGETS = {("ratio", "approach flight Python / C", 0): ">= 3x", ("ratio", "sim end to end / flight", 0): "<= 1.5x",
            ("ratio", "--help / import numpy", 0): "<= 1.5x", ("ratio", "list / import numpy", 0): "<= 1.5x",
-           ("ratio", "campaign runs/min / ideal", 0): ">= 0.9x"}
+           ("ratio", "campaign runs/min / ideal", 0): ">= 0.9x",
+           ("ratio", "campaign runs/min, workers up / ideal", 0): ">= 0.9x"}

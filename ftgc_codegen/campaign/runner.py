@@ -172,7 +172,7 @@ def run_campaign(c: Campaign, out: Path, *, scheduler: str | None = None, worker
             keep = set(calls)
             todo = [r for r in todo if (r.call_key or r.key) in keep]
         t0 = time.perf_counter()
-        n_workers = 0
+        n_workers, flying = 0, 0.0
         if todo:
             build_models(c)
             own = client is None
@@ -182,7 +182,9 @@ def run_campaign(c: Campaign, out: Path, *, scheduler: str | None = None, worker
             try:
                 n_workers = _n_workers(client)
                 check_report_metrics(c, _probe(c, todo, client))
+                t_fly = time.perf_counter()
                 _execute(c, todo, client, store, progress)
+                flying = time.perf_counter() - t_fly
             finally:
                 if own:
                     client.close()
@@ -202,7 +204,7 @@ def run_campaign(c: Campaign, out: Path, *, scheduler: str | None = None, worker
         d = counts.setdefault(r["controller"], {"success": 0, "failure": 0, "error": 0})
         d[r["outcome"]] += 1
     s = Summary(c.name, out, total=len(c.runs), skipped=skipped, executed=len(todo), remaining=remaining,
-                wall_s=wall, workers=n_workers, counts=counts)
+                wall_s=wall, workers=n_workers, counts=counts, flying_s=flying)
     if report and rows:
         from .survivability import write_report
 
