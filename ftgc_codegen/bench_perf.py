@@ -5,8 +5,9 @@ and a shared one from minute to minute, so only ratios within one run say someth
 - `ftgc-gen sim b747-approach` end to end (six plots, CSV; and with --no-plots) against the flight alone
   (the scenario's run in this process: flight and metrics);
 - `ftgc-gen --help` and `ftgc-gen list` against `python -c "import numpy"`;
-- a campaign (b747_approach_grid, the first runs) against its ideal, workers x 60 / one run's wall, that run flown
-  alone in this process; and the CPU time of a run inside a worker against the same run alone;
+- a campaign (b747_approach_grid, the first runs) against its ideal, workers x 60 / one run's wall (the median of
+  every tenth of those runs, flown alone in this process); and the CPU time of a run inside a worker against the
+  same runs alone;
 - `ftgc-gen check MODEL` wall per model.
 
 Rows are (build, n, m, what, median, min, max, note) as in ftgc_codegen.bench.
@@ -123,16 +124,20 @@ def cli_rows(repeat: int) -> list[tuple]:
             ("ratio", 0, 0, "list / import numpy", li[0] / n[0], np.nan, np.nan, "")]
 
 
-def campaign_rows(runs: int = 60, workers: int = 2) -> list[tuple]:
+def campaign_rows(file: str = "b747_approach_grid.toml", runs: int = 60, workers: int = 2, every: int = 10,
+                  label: str = "") -> list[tuple]:
+    """A campaign's first ``runs`` on a LocalCluster against its ideal; ``label`` names the figures of a second
+    campaign (its own run length: short C-stepped approaches and long Python-stepped turbulent landings)."""
     import os
 
     from .campaign import load_campaign, run_campaign
     from .campaign.store import ResultStore
     from .campaign.worker import execute
 
-    c = load_campaign(paths.ROOT / "campaigns" / "b747_approach_grid.toml")
+    c = load_campaign(paths.ROOT / "campaigns" / file)
     execute(c.runs[0].to_dict())
-    alone = [execute(c.runs[k].to_dict()) for k in range(2)]  # one run's wall, flown alone here
+    # one run's wall, flown alone here: every ``every``-th of the runs the campaign flies (their parameters differ)
+    alone = [execute(c.runs[k].to_dict()) for k in range(0, runs, every)]
     one = float(np.median([r["wall_s"] for r in alone]))
     one_cpu = float(np.median([r["cpu_s"] for r in alone]))
     tmp = Path(tempfile.mkdtemp(prefix="ftgc-bench-campaign-"))
@@ -145,19 +150,20 @@ def campaign_rows(runs: int = 60, workers: int = 2) -> list[tuple]:
     cpu = [r["cpu_s"] for r in rows if r.get("cpu_s")]
     wall = [r["wall_s"] for r in rows]
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    return [("campaign", 0, 0, "one approach run alone [s]", one, one, one, f"cpu {one_cpu:.2f} s"),
-            ("campaign", 0, 0, "runs per minute [/min]", s.runs_per_minute, np.nan, np.nan,
+    lb = f" ({label})" if label else ""
+    return [("campaign", 0, 0, f"one run alone{lb} [s]", one, one, one, f"{c.name}; cpu {one_cpu:.2f} s"),
+            ("campaign", 0, 0, f"runs per minute{lb} [/min]", s.runs_per_minute, np.nan, np.nan,
              f"{s.executed} runs on {s.workers} workers in {s.wall_s:.1f} s, cluster start included"),
-            ("campaign", 0, 0, "runs per minute, workers up [/min]", s.flying_runs_per_minute, np.nan, np.nan,
+            ("campaign", 0, 0, f"runs per minute, workers up{lb} [/min]", s.flying_runs_per_minute, np.nan, np.nan,
              f"the same {s.executed} runs: first task submitted to last row ({s.flying_s:.1f} s)"),
-            ("campaign", 0, 0, "run wall inside a worker [s]", *_stats(wall), "includes waiting for a core"),
-            ("campaign", 0, 0, "run cpu inside a worker [s]", *_stats(cpu), "first run per worker: imports"),
-            ("ratio", 0, 0, "campaign runs/min / ideal", s.runs_per_minute / ideal, np.nan, np.nan,
+            ("campaign", 0, 0, f"run wall inside a worker{lb} [s]", *_stats(wall), "includes waiting for a core"),
+            ("campaign", 0, 0, f"run cpu inside a worker{lb} [s]", *_stats(cpu), "first run per worker: imports"),
+            ("ratio", 0, 0, f"campaign runs/min / ideal{lb}", s.runs_per_minute / ideal, np.nan, np.nan,
              f"ideal {ideal:.0f}/min = workers x 60 / one run alone; load {load:.1f}"),
-            ("ratio", 0, 0, "campaign runs/min, workers up / ideal", s.flying_runs_per_minute / ideal, np.nan,
+            ("ratio", 0, 0, f"campaign runs/min, workers up / ideal{lb}", s.flying_runs_per_minute / ideal, np.nan,
              np.nan, "the batching and the workers' kept libraries, without the cluster's start"),
-            ("ratio", 0, 0, "campaign run cpu alone / in worker", one_cpu / float(np.median(cpu)), np.nan, np.nan,
-             "1 = no overhead inside the worker")]
+            ("ratio", 0, 0, f"campaign run cpu alone / in worker{lb}", one_cpu / float(np.median(cpu)), np.nan,
+             np.nan, "1 = no overhead inside the worker")]
 
 
 def check_rows() -> list[tuple]:
@@ -183,6 +189,7 @@ def perf_rows(repeat: int) -> list[tuple]:
     rows += sim_rows(repeat, flight_s)
     rows += cli_rows(repeat)
     rows += campaign_rows()
+    rows += campaign_rows("b747_landing_turbulence.toml", runs=8, every=4, label="turbulent landings")
     rows += check_rows()
     return rows
 
@@ -190,4 +197,5 @@ def perf_rows(repeat: int) -> list[tuple]:
 TARGETS = {("ratio", "approach flight Python / C", 0): ">= 3x", ("ratio", "sim end to end / flight", 0): "<= 1.5x",
            ("ratio", "--help / import numpy", 0): "<= 1.5x", ("ratio", "list / import numpy", 0): "<= 1.5x",
            ("ratio", "campaign runs/min / ideal", 0): ">= 0.9x",
-           ("ratio", "campaign runs/min, workers up / ideal", 0): ">= 0.9x"}
+           ("ratio", "campaign runs/min, workers up / ideal", 0): ">= 0.9x",
+           ("ratio", "campaign runs/min / ideal (turbulent landings)", 0): ">= 0.9x"}

@@ -120,5 +120,6 @@ def test_issue16_figures_are_side_by_side_and_ratios_are_quotients():
     assert r["list / import numpy"][0] == pytest.approx(r["ftgc-gen list [s]"][0] / numpy_s)
     assert flight > 0 and all(np.isfinite(v[0]) for v in r.values())
     elsewhere = {("ratio", w, 0) for w in ("sim end to end / flight", "campaign runs/min / ideal",
-                                           "campaign runs/min, workers up / ideal")}
+                                           "campaign runs/min, workers up / ideal",
+                                           "campaign runs/min / ideal (turbulent landings)")}
     assert set(bench_perf.TARGETS) <= {("ratio", w, 0) for w in r} | elsewhere
