@@ -31,6 +31,29 @@ class NonFiniteState(FtgcError):
     """The simulation produced a non-finite state or control."""
 
 
+@dataclass(frozen=True)
+class StateBelow:
+    """stop=StateBelow("h", 0.0): end the run at the first step whose state ``h`` is at or below 0 (touchdown).
+
+    Equal to ``stop=lambda t, x: x[i] <= value``, but declared: the C-stepped loop checks it over a whole block of
+    logged states instead of calling Python every step (closed_loop_c)."""
+
+    state: str
+    value: float
+    index: int = -1  # set by bind() from the plant's state names
+
+    def bind(self, state_names: Sequence[str]) -> StateBelow:
+        if self.state not in state_names:
+            raise FtgcError(f"StateBelow names state '{self.state}', which the plant does not have "
+                            f"({', '.join(state_names)})")
+        return StateBelow(self.state, float(self.value), list(state_names).index(self.state))
+
+    def __call__(self, t: float, x: np.ndarray) -> bool:
+        if self.index < 0:
+            raise FtgcError(f"StateBelow('{self.state}') is not bound to a plant's states; fly() binds it")
+        return bool(x[self.index] <= self.value)
+
+
 @runtime_checkable
 class Plant(Protocol):
     """What fly() needs of a plant. Units: SI and radians, the aircraft state of ftgc_codegen.aircraft.base."""
@@ -185,21 +208,34 @@ class Flight:
         return self.tel[:, cols].sum(axis=1) if cols else np.zeros(len(self.t))
 
 
+@dataclass(frozen=True)
+class _Constant:
+    """A constant configuration as a configure function (closed_loop_c holds it instead of calling it)."""
+
+    values: Mapping[str, float]
+
+    def __call__(self, t: float, x: np.ndarray) -> Mapping[str, float]:
+        return self.values
+
+
 def fly(controller: Any, plant: Plant, duration_s: float, *, x0: np.ndarray, u0: np.ndarray,
         inputs: Mapping[str, float] | None = None, schedule: Callable[[float, dict], None] | None = None,
         binding: Binding | None = None, sensors: Callable[[np.ndarray], np.ndarray] | None = None,
         actuators: Any = None, perturb: Callable[[float, np.ndarray], np.ndarray] | None = None,
         stop: Callable[[float, np.ndarray], bool] | None = None, dt: float | None = None,
-        configure: Callable[[float, np.ndarray], Mapping[str, float]] | None = None, disturbances: Any = None,
+        configure: Callable[[float, np.ndarray], Mapping[str, float]] | Mapping[str, float] | None = None,
+        disturbances: Any = None,
         reset: bool = True, stepping: str = "auto") -> Flight:
     """Fly ``controller`` (a loaded generated controller) against ``plant`` for ``duration_s`` seconds.
 
     inputs: constant controller inputs by name (operating point, commands, mode flags, damage estimates);
     schedule(t, cmd): sets time-varying inputs by name into ``cmd`` each step; sensors(x) -> measured state;
     actuators: an object with reset(u0) and step(u_cmd) -> u (lag, delay); perturb(t, x) -> x (state jumps);
-    stop(t, x) -> True ends the run after logging that step. dt defaults to the controller's period.
+    stop(t, x) -> True ends the run after logging that step (``StateBelow("h", 0.0)`` declares the common one, which
+    the C-stepped loop checks without a Python call per step). dt defaults to the controller's period.
     configure(t, x) -> {plant input: command} commands plant inputs the controller does not (flaps, gear,
-    speedbrake: scenario events); they hold their last value between calls.
+    speedbrake: scenario events); they hold their last value between calls. A mapping instead of a function is a
+    constant configuration, set at every step.
     disturbances: an ftgc_codegen.environment.Disturbances (sensors, actuators, state jumps; and the environment of
     an AircraftPlant that has none), used where sensors/actuators/perturb are not given.
     stepping: "auto" steps the loop in C (ftgc_codegen.closed_loop_c, the same results bit for bit) when the plant is
@@ -225,6 +261,15 @@ def fly(controller: Any, plant: Plant, duration_s: float, *, x0: np.ndarray, u0:
             raise FtgcError(f"binding names controller input '{n}', which controller {controller.model} does not have")
     s_idx = {n: k for k, n in enumerate(plant.state_names)}
     u_idx = {n: k for k, n in enumerate(plant.input_names)}
+    if isinstance(stop, StateBelow):
+        stop = stop.bind(list(plant.state_names))
+    if isinstance(configure, Mapping):
+        for name in configure:
+            if name not in u_idx:
+                raise FtgcError(f"configure names '{name}', which is not an input of the plant "
+                                f"({', '.join(plant.input_names)})")
+        const_conf = {name: float(v) for name, v in configure.items()}
+        configure = _Constant(const_conf)
     o_idx = {n: k for k, n in enumerate(controller.output_names)}
     meas_c = np.array([idx[c] for c in b.measured], dtype=int)
     meas_s = np.array([s_idx[s] for s in b.measured.values()], dtype=int)
@@ -272,9 +317,13 @@ def fly(controller: Any, plant: Plant, duration_s: float, *, x0: np.ndarray, u0:
             k_end = closed_loop_c.run(controller, plant, n=n, dt=dt, x=x, applied=applied, u_cmd=u_cmd,
                                       meas_c=meas_c, meas_s=meas_s, app_c=app_c, app_u=app_u, t_in=t_in,
                                       wind_in=wind_in, cmd_u=cmd_u, cmd_o=cmd_o, idx=idx, u_idx=u_idx,
-                                      perturb=perturb, schedule=schedule, configure=configure, stop=stop,
+                                      perturb=perturb, schedule=schedule,
+                                      configure=None if isinstance(configure, _Constant) else configure,
+                                      stop=stop,
                                       logs=dict(t=T, x=X, u_cmd=UC, u=UA, out=OUT, tel=TEL, status=ST, wind=WIND),
-                                      nonfinite=NonFiniteState)
+                                      nonfinite=NonFiniteState,
+                                      configure_const=configure.values if isinstance(configure, _Constant) else None,
+                                      stop_below=(stop.index, stop.value) if isinstance(stop, StateBelow) else None)
             e = k_end + 1
             return Flight(T[:e], X[:e], UC[:e], UA[:e], OUT[:e], TEL[:e], list(plant.state_names),
                           list(plant.input_names), list(controller.output_names), tel_names, ST[:e],

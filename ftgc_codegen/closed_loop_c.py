@@ -143,9 +143,12 @@ def run(controller: Any, plant: Any, *, n: int, dt: float, x: np.ndarray, applie
         meas_c: np.ndarray, meas_s: np.ndarray, app_c: np.ndarray, app_u: np.ndarray, t_in: int | None,
         wind_in: np.ndarray, cmd_u: np.ndarray, cmd_o: np.ndarray, idx: Mapping[str, int], u_idx: Mapping[str, int],
         perturb: Callable | None, schedule: Callable | None, configure: Callable | None, stop: Callable | None,
-        logs: dict[str, np.ndarray], nonfinite: type[Exception]) -> int:
+        logs: dict[str, np.ndarray], nonfinite: type[Exception], configure_const: Mapping[str, float] | None = None,
+        stop_below: tuple[int, float] | None = None) -> int:
     """Fly rows 0..n into ``logs`` (fly()'s arrays); returns the last row flown (stop or n). Raises what the Python
-    loop raises, with the same messages (nonfinite: closed_loop.NonFiniteState)."""
+    loop raises, with the same messages (nonfinite: closed_loop.NonFiniteState). configure_const: a constant
+    configuration (held, never called); stop_below: (state index, value) of a closed_loop.StateBelow stop, checked
+    over each block's logged states (no Python call per row when nothing else is speculated)."""
     NonFiniteState = nonfinite  # noqa: N806
 
     gp = plant._plant
@@ -240,6 +243,7 @@ def run(controller: Any, plant: Any, *, n: int, dt: float, x: np.ndarray, applie
             np.copyto(a, s)
 
     cmd: dict[str, float] = {}
+    conf_const = EMPTY if not configure_const else {u_idx[name]: v for name, v in configure_const.items()}
 
     def callbacks(k: int, xk: np.ndarray) -> tuple[np.ndarray | None, dict, dict]:
         """Row k's callbacks, in the Python loop's order: the perturbed state (None: unchanged) and the writes."""
@@ -249,7 +253,7 @@ def run(controller: Any, plant: Any, *, n: int, dt: float, x: np.ndarray, applie
             xq = np.asarray(perturb(t, xk.copy()), dtype=float)
             if not _same(xq, xk):
                 xp, xk = xq.copy(), xq
-        sw = cw = EMPTY
+        sw, cw = EMPTY, conf_const
         if schedule is not None:
             cmd.clear()
             schedule(t, cmd)
@@ -295,7 +299,18 @@ def run(controller: Any, plant: Any, *, n: int, dt: float, x: np.ndarray, applie
         code, k_fail = block(k, k1, True)
         rows_end = k1 if code == OK else k_fail + 1  # rows k..rows_end-1 are logged
         j, stopped = k, False
-        while j < rows_end:
+        if stop_below is not None and not speculative:  # the per-row checks below, over the block at once
+            hit = np.flatnonzero(X[k:rows_end, stop_below[0]] <= stop_below[1])
+            j_stop = k + int(hit[0]) if hit.size else None
+            if code == ERR_CONTROL and (j_stop is None or k_fail <= j_stop):
+                fail(code, k_fail)
+            if j_stop is not None:
+                j, stopped = j_stop, True
+            elif code == ERR_PLANT:
+                fail(code, k_fail)
+            else:
+                j = rows_end
+        while j < rows_end and not stopped:
             if j > k and speculative:
                 got = callbacks(j, X[j])
                 if got[0] is not None or not (_same_writes(got[1], sw) and _same_writes(got[2], cw)):

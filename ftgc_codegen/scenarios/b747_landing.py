@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from ..closed_loop import StateBelow
 from .b747 import ALT0, V0, actuator_metrics, b747_trim, flight_path_series, fly
 from .base import Scenario, SimResult, register
 from .flight_metrics import running_trim
@@ -168,9 +169,8 @@ def _approach(duration_s: float = 340.0, damage: str = APPROACH_DAMAGE, lateral_
         x0 = np.array(b747_trim()[1].x, dtype=float)
         x0[10] += lateral_offset_m
         x0[5] += np.radians(heading_error_deg)
-    r = fly(duration_s, None, damage=damage, guidance=APPROACH, x0=x0, stop=lambda t, x: x[11] <= 0.0,
-            configure=lambda t, x: APPROACH_CONFIG, disturbances=disturbances, track_deg=APPROACH["gs_heading"],
-            plant=plant)
+    r = fly(duration_s, None, damage=damage, guidance=APPROACH, x0=x0, stop=StateBelow("h", 0.0),
+            configure=APPROACH_CONFIG, disturbances=disturbances, track_deg=APPROACH["gs_heading"], plant=plant)
     s = _series(r)
     m: dict = {"damage": damage}
     m.update(_common_metrics(r, s, APPROACH, 30.0))

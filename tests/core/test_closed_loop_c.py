@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from ftgc_codegen.closed_loop import AircraftPlant, FtgcError, NonFiniteState, fly
+from ftgc_codegen.closed_loop import AircraftPlant, FtgcError, NonFiniteState, StateBelow, fly
 from ftgc_codegen.runtime import load_controller
 
 FIELDS = ("t", "x", "u_cmd", "u", "out", "tel", "status", "wind")
@@ -82,6 +82,35 @@ def test_approach_with_damage_and_stop_bitwise(b747):
     assert_same(py, c)
     assert objs[0][1].damage._held  # the stuck-where-it-is latch was taken (and handed back from C)
     assert_same_end(objs)
+
+
+def test_declared_stop_and_constant_configuration_bitwise(b747):
+    """StateBelow and a constant configure mapping: no Python call per row in C (the approach's form), the same
+    rows as the Python loop's lambda forms, bit for bit, the stop inside a block; bad names are refused."""
+    ac, tr, inputs = b747
+    from ftgc_codegen.scenarios.b747_landing import APPROACH
+
+    inputs = {**inputs, "mode_guidance": 1.0, **APPROACH}
+    h_stop = float(tr.x[11]) - 25.0
+    kw = dict(x0=np.array(tr.x), u0=np.array(tr.u), inputs=inputs)
+    ref = fly(load_controller("b747"), AircraftPlant("b747", aircraft=ac, damage="elevator=0.5@2"), 40.0,
+              stepping="python", configure=lambda t, x: {"speedbrake": 1.0}, stop=lambda t, x: x[11] <= h_stop, **kw)
+    objs = []
+    for mode in ("python", "c"):
+        ctrl, plant = load_controller("b747"), AircraftPlant("b747", aircraft=ac, damage="elevator=0.5@2")
+        f = fly(ctrl, plant, 40.0, stepping=mode, configure={"speedbrake": 1.0}, stop=StateBelow("h", h_stop),
+                **kw)
+        assert f.stepping == mode
+        assert ref.t[-1] < 39.0 and len(f.t) == len(ref.t)
+        assert_same(ref, f)
+        objs.append((ctrl, plant))
+    assert_same_end(objs)
+    with pytest.raises(FtgcError, match="StateBelow names state 'height'"):
+        fly(load_controller("b747"), AircraftPlant("b747", aircraft=ac), 1.0, stop=StateBelow("height", 0.0), **kw)
+    with pytest.raises(FtgcError, match="configure names 'flap'"):
+        fly(load_controller("b747"), AircraftPlant("b747", aircraft=ac), 1.0, configure={"flap": 1.0}, **kw)
+    with pytest.raises(FtgcError, match="not bound"):
+        StateBelow("h", 0.0)(0.0, np.zeros(12))
 
 
 def test_stuck_hard_over_and_no_stop_bitwise(b747):
