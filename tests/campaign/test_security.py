@@ -15,20 +15,42 @@ from ftgc_codegen.campaign.runner import _client, check_scheduler_address
 from ftgc_codegen.campaign.store import FolderLock
 from ftgc_codegen.errors import FtgcError
 
+_INTRUDER = """
+import sys
+from dask.distributed import Client
+from distributed.security import Security
+sec = Security.temporary() if sys.argv[2] == "foreign-ca" else None
+try:
+    with Client(sys.argv[1], timeout="5s", security=sec) as c:
+        c.submit(sum, [1, 2]).result(timeout=10)  # what an intruder would do: run code on the workers
+    print("attached")
+except Exception as exc:  # any refusal will do; which one depends on the transport
+    print(type(exc).__name__)
+"""
 
-def _attach(address: str, security=None) -> str:
-    from dask.distributed import Client
 
+def _attach(address: str, security: str = "none") -> str:
+    """An intruder's client in a process of its own: Dask's client can deadlock in its own close after a refused
+    handshake (seen 3 times in CI-like runs), which must not hang the test. Only a finished task is "attached"."""
     try:
-        with Client(address, timeout="5s", security=security) as c:
-            c.submit(sum, [1, 2]).result(timeout=10)  # what an intruder would do: run code on the workers
-        return "attached"
-    except Exception as exc:  # noqa: BLE001 - any refusal will do; which one depends on the transport
-        return type(exc).__name__
+        p = subprocess.run([sys.executable, "-c", _INTRUDER, address, security], capture_output=True, text=True,
+                           timeout=60)
+    except subprocess.TimeoutExpired:
+        return "hung without running anything"
+    out = p.stdout.strip().splitlines()
+    return out[-1] if out else f"exit {p.returncode}"
+
+
+def test_the_intruder_attaches_to_an_open_cluster() -> None:
+    """The negative control of the test below: the same intruder runs its task on a plain-TCP cluster."""
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://", host="127.0.0.1",
+                      dashboard_address=None) as open_cluster:
+        assert _attach(open_cluster.scheduler_address) == "attached"
 
 
 def test_the_projects_cluster_refuses_clients_without_its_credentials() -> None:
-    from distributed.security import Security
 
     client, cluster = _client(None, 1, 15.0)
     try:
@@ -37,7 +59,7 @@ def test_the_projects_cluster_refuses_clients_without_its_credentials() -> None:
         assert client.submit(sum, [1, 2]).result(timeout=30) == 3  # its own client works
         assert _attach(addr) != "attached"  # no credentials
         assert _attach(addr.replace("tls://", "tcp://")) != "attached"  # plain TCP to the TLS port
-        assert _attach(addr, Security.temporary()) != "attached"  # TLS, but credentials of another CA
+        assert _attach(addr, "foreign-ca") != "attached"  # TLS, but credentials of another CA
         # its HTTP server (loopback) shows nothing but /health: no dashboard, no task or worker state
         import urllib.error
         import urllib.request
