@@ -8,7 +8,6 @@ import pytest
 
 from ftgc_codegen.campaign import CampaignError, load_campaign
 from ftgc_codegen.cli import main
-from ftgc_codegen.scenarios import SCENARIOS
 
 from .conftest import CAMPAIGNS, write
 
@@ -35,9 +34,6 @@ def test_smoke_is_small() -> None:
     assert len(c.runs) <= 6 and c.duration_s <= 40
 
 
-@pytest.mark.skipif("uav-thrust-loss-uncertain" not in SCENARIOS,
-                    reason="the UAV loss-of-thrust scenarios (uav-thrust-loss, uav-thrust-loss-uncertain) are not "
-                           "registered yet; campaigns/uav_thrust_loss.toml waits for them")
 def test_uav_campaign_loads() -> None:
     c = load_campaign(CAMPAIGNS / "uav_thrust_loss.toml")
     assert len(c.runs) == 2 * 100 and {r.controller for r in c.runs} == {"SDRE", "DI"}
