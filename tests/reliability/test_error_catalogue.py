@@ -593,8 +593,18 @@ def test_every_row_names_an_existing_test() -> None:
         assert r.test == f"tests/reliability/test_error_catalogue.py::test_catalogue[{r.id}]", r
 
 
+NEEDS_GTM_DATA = {"damage-gtm-case", "damage-gtm-case-float"}
+
+
 @pytest.mark.parametrize("row", ROWS, ids=[r.id for r in ROWS])
 def test_catalogue(row: Row, results: dict, tmp_path: Path) -> None:
+    if row.id in NEEDS_GTM_DATA:
+        import os
+
+        from ftgc_codegen.models.gtm.data import find_path
+
+        if find_path(os.environ.get("FTGC_GTM_DATA")) is None:  # the case check needs the GTM aircraft, i.e. data
+            pytest.skip("NASA's GTM database not found (set FTGC_GTM_DATA)")
     if row.id in IN_PROCESS:
         got, root, tmp = CASES[row.id](ROOT, tmp_path), ROOT, tmp_path
     else:
