@@ -180,6 +180,33 @@ class Disturbances:
         self._t_next = t + dt
         return w0, (w1 - w0) / dt, pqr_b
 
+    # --- initial condition ----------------------------------------------------------------------------------------
+
+    def established(self, x: np.ndarray) -> np.ndarray:
+        """``x`` turned about the vertical by the wind-correction angle: in the steady wind at its position (steady
+        winds, boundary layer, shear layers, microbursts; no turbulence or gust) its ground track is the track its
+        air velocity has, so an aircraft set up on the localizer (or at a heading error to it) starts crabbed into
+        the crosswind instead of drifting off. Only psi changes, so the air-relative state, and with it the trim,
+        are unchanged; without a cross component x comes back as is."""
+        x = np.array(x, dtype=float)
+        if not self._has_wind:
+            return x
+        Vt, al, be, phi, th, psi = (float(v) for v in x[:6])
+        w = self._deterministic(float(x[9]), float(x[10]), float(x[11]) - self.ground_altitude, 0.0)
+        v_air = dcm_body_from_ned(phi, th, psi).T @ np.array(
+            [Vt * math.cos(al) * math.cos(be), Vt * math.sin(be), Vt * math.sin(al) * math.cos(be)])
+        vh = math.hypot(v_air[0], v_air[1])
+        chi = math.atan2(v_air[1], v_air[0])  # the track to keep
+        w_cross = -w[0] * math.sin(chi) + w[1] * math.cos(chi)
+        if w_cross == 0.0:
+            return x
+        if not vh > abs(w_cross):
+            raise FtgcError(f"the crosswind ({abs(w_cross):.1f} m/s) is not less than the airspeed's horizontal "
+                            f"component ({vh:.1f} m/s): no heading keeps the track")
+        # turning the body by d turns the air velocity by d: cross-track ground speed vh sin(d) + w_cross = 0
+        x[5] = psi - math.asin(w_cross / vh)
+        return x
+
     # --- run.json -------------------------------------------------------------------------------------------------
 
     def describe(self) -> dict:

@@ -149,3 +149,41 @@ def test_crosswind_track_and_describe():
                             "alpha=1.5deg@5"]
     with pytest.raises(FtgcError, match="wingspan"):
         from_args(_args("--turbulence", "light"), dt=0.01, input_names=INPUTS)
+
+
+@pytest.mark.parametrize("wind", [("--crosswind", "15kt"), ("--wind", "from=250deg,speed=25kt"),
+                                  ("--wind", "from=90deg,speed=10mps")])
+def test_established_start_keeps_its_track_in_the_wind(wind):
+    """Disturbances.established turns the heading by the wind-correction angle: the ground velocity (kinematics
+    written out here, not the bundle's) keeps the azimuth the air velocity had, and nothing else in x changes."""
+    x0 = X0.copy()
+    x0[2], x0[3] = 0.02, 0.1  # some sideslip and bank: the track is the air velocity's, not the heading
+    d = _dist(*wind, track=90 * DEG)
+    x = d.established(x0)
+    assert np.array_equal(np.delete(x, 5), np.delete(x0, 5))
+
+    def v_air(s):
+        Vt, al, be = s[:3]
+        return dcm_body_from_ned(*s[3:6]).T @ np.array([Vt * math.cos(al) * math.cos(be), Vt * math.sin(be),
+                                                        Vt * math.sin(al) * math.cos(be)])
+
+    w, _, _ = d.environment(0.0, x, 0.01)
+    v_g = v_air(x) + w
+    chi0 = math.atan2(v_air(x0)[1], v_air(x0)[0])
+    assert math.atan2(v_g[1], v_g[0]) == pytest.approx(chi0, abs=1e-12)
+    assert abs(x[5] - x0[5]) > 1 * DEG  # the wind has a cross component in every case here
+    d.reset()
+    _, _, _, X = _fly(d, x, 200, 0.01)  # 2 s: no drift off the track
+    cross = -(X[:, 9] - x[9]) * math.sin(chi0) + (X[:, 10] - x[10]) * math.cos(chi0)
+    assert np.abs(cross).max() < 1e-9
+
+
+def test_established_start_without_cross_wind_is_unchanged():
+    for argv in [(), ("--actuator-lag", "0.1"), ("--wind", "from=0deg,speed=20kt")]:
+        x0 = X0.copy()
+        x0[5] = 0.0  # heading north, the wind from the north: no cross component
+        assert np.array_equal(_dist(*argv).established(x0), x0)
+    x0 = X0.copy()
+    x0[0] = 10.0
+    with pytest.raises(FtgcError, match="no heading keeps the track"):
+        _dist("--crosswind", "25kt", track=x0[5]).established(x0)

@@ -115,3 +115,17 @@ def test_real_landing_touches_down_in_the_zone():
     assert m["airspeed_max_error_after_60s_mps"] <= 2.0
     assert m["throttle_off_limits_frac"] >= 0.95
     assert m["operating_point_trim_failures"] == 0
+
+
+def test_a_crosswind_start_is_established_not_an_intercept():
+    """A flight that starts in a 15 kt crosswind starts crabbed on its track (Disturbances.established): the
+    ailerons stay near trim and the aircraft on the track. Started with the heading along the track, the same
+    flight drifts ~50 m and banks 12 deg to come back, the ailerons at their stops (which the turbulent-landing
+    campaign used to count against the controller)."""
+    dist = spec_from_mapping({"crosswind": "15kt"})
+    on = B.fly(30.0, None, damage=DAMAGE, disturbances=dist)
+    off = B.fly(30.0, None, damage=DAMAGE, disturbances=dist, established=False)
+    assert np.degrees(np.abs(on["psi_rad"][0])) == pytest.approx(np.degrees(np.arcsin(15 * 1852 / 3600 / 150.0)),
+                                                                 abs=0.05)
+    assert np.abs(on["ye_m"]).max() < 1.0 and np.degrees(np.abs(on["aileron_rad"])).max() < 2.0
+    assert np.abs(off["ye_m"]).max() > 20.0 and np.degrees(np.abs(off["aileron_rad"])).max() > 15.0

@@ -85,7 +85,7 @@ def plant_operating_point(plant: Any = None):
 def fly(duration_s: float, commands: Callable[[float, dict], None] | None = None, damage: str = "",
         guidance: dict | None = None, x0: np.ndarray | None = None,
         stop: Callable[[float, np.ndarray], bool] | None = None, disturbances: Any = None, track_deg: float = 0.0,
-        plant: Any = None, **closed_loop_kw) -> dict[str, Any]:
+        plant: Any = None, established: bool = True, **closed_loop_kw) -> dict[str, Any]:
     """Fly the B747 closed loop from the seed's trim; ``commands(t, inputs)`` sets command inputs by name each step.
 
     disturbances: an ftgc_codegen.environment.DisturbanceSpec (wind, turbulence, sensors, actuator lag, state
@@ -93,6 +93,8 @@ def fly(duration_s: float, commands: Callable[[float, dict], None] | None = None
     plant: None or 'own' (the generated plant), 'jsbsim', or a plant factory (ftgc_codegen.plants): a plant with
     its own trim starts there and gives it to the controller as the operating point, and x0 is then read as the
     generated model's trim plus a deviation (x0 - its trim) carried over;
+    established: start on the track ``track_deg`` crabbed into the steady wind (Disturbances.established), as an
+    aircraft established on the localizer is; False: heading along the track, drifting until the guidance turns;
     closed_loop_kw: passed to ftgc_codegen.closed_loop.fly (sensors, actuators, perturb, configure)."""
     from ftgc_codegen.plants import plant_factory
 
@@ -107,8 +109,9 @@ def fly(duration_s: float, commands: Callable[[float, dict], None] | None = None
         plant = factory(damage=damage, aircraft=ac)
         if x0 is not None:
             x0 = np.asarray(op.x, dtype=float) + (np.asarray(x0, dtype=float) - tr.x)
+    dist = None
     if disturbances is not None and not disturbances.is_empty:
-        closed_loop_kw["disturbances"] = disturbances.build(dt=ctrl.dt, input_names=plant.input_names,
+        dist = closed_loop_kw["disturbances"] = disturbances.build(dt=ctrl.dt, input_names=plant.input_names,
                                                             wingspan=ac.b, track_rad=math.radians(track_deg),
                                                             surfaces=SURFACES)
     inputs = operating_inputs(op)
@@ -116,6 +119,8 @@ def fly(duration_s: float, commands: Callable[[float, dict], None] | None = None
         inputs["mode_guidance"] = 1.0
         inputs.update(guidance)
     x_start = np.array(op.x if x0 is None else x0, dtype=float)
+    if dist is not None and established:
+        x_start = dist.established(x_start)  # on the localizer, crabbed into the crosswind
     fl = closed_loop.fly(ctrl, plant, duration_s, x0=x_start, u0=np.array(op.u, dtype=float), inputs=inputs,
                          schedule=commands, stop=stop, **closed_loop_kw)
     units = ["mps", "rad", "rad", "rad", "rad", "rad", "radps", "radps", "radps", "m", "m", "m"]
