@@ -3,7 +3,7 @@
  *
  * Usage: b747_ws ws; b747_init(&ws); then each control period (dt = 0.02 s)
  *   status = b747_step(&ws, in, out);
- * in  = [Vt, alpha, beta, phi, theta, psi, p, q, r, xe, ye, h, throttle_applied, elevator_applied, aileron_applied, rudder_applied, flaps_applied, gear_applied, speedbrake_applied, est_lam_elevator_in, est_lam_elevator_out, est_lam_aileron, est_lam_rudder, est_k_thrust_1, est_k_thrust_2, est_k_thrust_3, est_k_thrust_4, est_k_aero, throttle_trim, alpha_trim, elevator_trim, aileron_trim, rudder_trim, V_cmd, gamma_cmd, chi_cmd, mode_rates, p_cmd, q_cmd, r_cmd, mode_guidance, t, gs_x0, gs_y0, gs_h0, gs_heading, gs_gamma_deg, gs_h_flare, gs_tau_flare, gs_speed, gs_t0, gs_damaged_target, wind_n_est, wind_e_est, wind_d_est]  (55 doubles)
+ * in  = [Vt, alpha, beta, phi, theta, psi, p, q, r, xe, ye, h, throttle_applied, elevator_applied, aileron_applied, rudder_applied, flaps_applied, gear_applied, speedbrake_applied, est_lam_elevator_in, est_lam_elevator_out, est_lam_aileron, est_lam_rudder, est_k_thrust_1, est_k_thrust_2, est_k_thrust_3, est_k_thrust_4, est_k_aero, throttle_trim, alpha_trim, elevator_trim, aileron_trim, rudder_trim, V_cmd, gamma_cmd, chi_cmd, mode_rates, p_cmd, q_cmd, r_cmd, mode_guidance, t, gs_x0, gs_y0, gs_h0, gs_heading, gs_gamma_deg, gs_h_flare, gs_tau_flare, gs_speed, gs_t0, gs_damaged_target, gs_flare_sink_gain, wind_n_est, wind_e_est, wind_d_est]  (56 doubles)
  * out = [throttle, elevator, aileron, rudder, alpha_cmd, mu_cmd, p_cmd_out, q_cmd_out, r_cmd_out, V_cmd_out, gamma_cmd_out, chi_cmd_out, gs_above_m, gs_right_m, telemetry]  (14 + 32 doubles)
  * telemetry per loop: status, iterations, residual, fallbacks, saturated channels, cold start, rate-limited
  * channels, position-limited channels.
@@ -24,12 +24,12 @@
 extern "C" {
 #endif
 
-#define B747_N_IN 55
+#define B747_N_IN 56
 #define B747_N_OUT 14
 #define B747_N_TEL 32
 #define B747_N_STAGES 4
 #define B747_N_TEL_LOOP 8
-#define B747_SOURCE_HASH "b422f150c74b567327359046818fd801ca975fc21653a05a7caff2c8e4797532"
+#define B747_SOURCE_HASH "732515603e368e3b1e50e324650f6428770f679a9082473dad78af94d03a17ce"
 
 /* loop "speed": augmented state [int_Vt, Vt, throttle], inputs [throttle] */
 typedef struct {
@@ -114,7 +114,7 @@ int b747_set_dyn(b747_ws *ws, const double *z);
 
 /* Self-description for the loader: the hash of manifest.json's "layout" this controller was generated with, and
  * its counts (fills B747_N_DESCRIBE ints: inputs, outputs, telemetry, controller states, loops). */
-#define B747_LAYOUT_HASH "8c2942ed1b684644c3e0548f4a5d61cf6a28d03d7b2fcdc6da28165f4aa18788"
+#define B747_LAYOUT_HASH "662774b40722b102b4a8186bdf71d92123613723bc15e289bb311439ae712f6f"
 #define B747_N_DESCRIBE 5
 const char *b747_describe(int *counts);
 

@@ -70,7 +70,7 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "b422f150c74b567327359046818fd801ca975fc21653a05a7caff2c8e4797532";
+    return "732515603e368e3b1e50e324650f6428770f679a9082473dad78af94d03a17ce";
 }
 
 const char *b747_plant_describe(int *counts)

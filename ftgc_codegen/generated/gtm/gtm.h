@@ -27,7 +27,7 @@ extern "C" {
 #define GTM_N_TEL 16
 #define GTM_N_STAGES 2
 #define GTM_N_TEL_LOOP 8
-#define GTM_SOURCE_HASH "2eacacb01a4290f00a736bfc3d4f1d56dccd7b1c51154bb6a95adf6408a2d759"
+#define GTM_SOURCE_HASH "ede505458fa5b7a3f2f4c3541af13ad9be8eeb3a1aa7dffed2e84aa511c66a7c"
 
 /* loop "sp": augmented state [int_dalpha, dalpha, q, z], inputs [de] */
 typedef struct {

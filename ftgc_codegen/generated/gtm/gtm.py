@@ -9,7 +9,7 @@ Outputs : elevator, de_bl, de_ad, de_ref, alpha_ref, q_ref, lyap_residual, train
 """
 
 MODEL = "gtm"
-SOURCE_HASH = "2eacacb01a4290f00a736bfc3d4f1d56dccd7b1c51154bb6a95adf6408a2d759"
+SOURCE_HASH = "ede505458fa5b7a3f2f4c3541af13ad9be8eeb3a1aa7dffed2e84aa511c66a7c"
 DT = 0.01
 INPUTS = ['Vt', 'alpha', 'beta', 'phi', 'theta', 'p', 'q', 'r', 'h', 'alpha_cmd', 'alpha0', 'de0', 'thr0', 'CX_0', 'CY_0', 'CZ_0', 'Cl_0', 'Cm_0', 'Cn_0', 'CX_a', 'CY_a', 'CZ_a', 'Cl_a', 'Cm_a', 'Cn_a', 'CX_q', 'CY_q', 'CZ_q', 'Cl_q', 'Cm_q', 'Cn_q', 'CX_de', 'CY_de', 'CZ_de', 'Cl_de', 'Cm_de', 'Cn_de', 'gamma_I', 'gamma_alpha', 'gamma_q', 'gamma_z', 'sigma']
 OUTPUTS = ['elevator', 'de_bl', 'de_ad', 'de_ref', 'alpha_ref', 'q_ref', 'lyap_residual', 'training_signal']

@@ -74,7 +74,7 @@ long gtm_plant_ws_size(void)
 
 const char *gtm_plant_source_hash(void)
 {
-    return "2eacacb01a4290f00a736bfc3d4f1d56dccd7b1c51154bb6a95adf6408a2d759";
+    return "ede505458fa5b7a3f2f4c3541af13ad9be8eeb3a1aa7dffed2e84aa511c66a7c";
 }
 
 const char *gtm_plant_describe(int *counts)

@@ -26,7 +26,7 @@ extern "C" {
 #define REF_BLEND_N_TEL 8
 #define REF_BLEND_N_STAGES 1
 #define REF_BLEND_N_TEL_LOOP 8
-#define REF_BLEND_SOURCE_HASH "68892809c483e8966d569cce2ab26456f6fa402e46434c53eb972bef80bf9b58"
+#define REF_BLEND_SOURCE_HASH "db58726dd89ce4f517e81c4e38bbaa4c8fe19f2eee87e0b3a3b04fd2bfbfa96e"
 
 /* loop "coupled": augmented state [x1, x2, x3], inputs [u1, u2] */
 typedef struct {

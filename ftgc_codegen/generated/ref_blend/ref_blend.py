@@ -9,7 +9,7 @@ Outputs : u1, u2
 """
 
 MODEL = "ref_blend"
-SOURCE_HASH = "68892809c483e8966d569cce2ab26456f6fa402e46434c53eb972bef80bf9b58"
+SOURCE_HASH = "db58726dd89ce4f517e81c4e38bbaa4c8fe19f2eee87e0b3a3b04fd2bfbfa96e"
 DT = 0.01
 INPUTS = ['x1', 'x2', 'x3']
 OUTPUTS = ['u1', 'u2']

@@ -26,7 +26,7 @@ extern "C" {
 #define REF_SCALAR_N_TEL 8
 #define REF_SCALAR_N_STAGES 1
 #define REF_SCALAR_N_TEL_LOOP 8
-#define REF_SCALAR_SOURCE_HASH "f159030d213b0af09a7f498ba783f6fb3e0398f6f480e0fbb8833e9c172626e8"
+#define REF_SCALAR_SOURCE_HASH "ee51933f1f8892fad59326295d942ab4fc1af7db27a7c9879e6026d1c152107e"
 
 /* loop "cubic": augmented state [x], inputs [u] */
 typedef struct {

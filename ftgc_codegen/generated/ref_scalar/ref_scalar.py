@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_scalar"
-SOURCE_HASH = "f159030d213b0af09a7f498ba783f6fb3e0398f6f480e0fbb8833e9c172626e8"
+SOURCE_HASH = "ee51933f1f8892fad59326295d942ab4fc1af7db27a7c9879e6026d1c152107e"
 DT = 0.001
 INPUTS = ['x']
 OUTPUTS = ['u']

@@ -26,7 +26,7 @@ extern "C" {
 #define REF_SERVO_N_TEL 8
 #define REF_SERVO_N_STAGES 1
 #define REF_SERVO_N_TEL_LOOP 8
-#define REF_SERVO_SOURCE_HASH "843779bb7bc6a706a03d5c966b7d6319dc0825eb7c670018f97cd087de27ac0b"
+#define REF_SERVO_SOURCE_HASH "912def6b530321b0b31bea51c6187fac0b8701f06af801680921c802ee83895f"
 
 /* loop "pitch": augmented state [int_theta, theta, q, z], inputs [u] */
 typedef struct {

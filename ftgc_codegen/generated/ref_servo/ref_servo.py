@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_servo"
-SOURCE_HASH = "843779bb7bc6a706a03d5c966b7d6319dc0825eb7c670018f97cd087de27ac0b"
+SOURCE_HASH = "912def6b530321b0b31bea51c6187fac0b8701f06af801680921c802ee83895f"
 DT = 0.005
 INPUTS = ['theta', 'q', 'ref_theta', 'd']
 OUTPUTS = ['u']

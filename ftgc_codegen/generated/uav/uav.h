@@ -26,7 +26,7 @@ extern "C" {
 #define UAV_N_TEL 8
 #define UAV_N_STAGES 1
 #define UAV_N_TEL_LOOP 8
-#define UAV_SOURCE_HASH "a0d9e50baa5c1a34105d93f3c5fc752e7b32acc23b841247d6db5c7528ae1ed4"
+#define UAV_SOURCE_HASH "18fb9d5402b894e57d4bf9383e859bcdc6da9f126cb5c0997976168f67fc0fc3"
 
 /* loop "glide": augmented state [int_e_d, e_v, d_alpha, q, d_theta, e_d, d_throttle, d_elevator, z], inputs [d_throttle, d_elevator] */
 typedef struct {

@@ -70,7 +70,7 @@ long uav_plant_ws_size(void)
 
 const char *uav_plant_source_hash(void)
 {
-    return "a0d9e50baa5c1a34105d93f3c5fc752e7b32acc23b841247d6db5c7528ae1ed4";
+    return "18fb9d5402b894e57d4bf9383e859bcdc6da9f126cb5c0997976168f67fc0fc3";
 }
 
 const char *uav_plant_describe(int *counts)

@@ -25,7 +25,7 @@ extern "C" {
 #define UAV_NDI_N_TEL 0
 #define UAV_NDI_N_STAGES 0
 #define UAV_NDI_N_TEL_LOOP 8
-#define UAV_NDI_SOURCE_HASH "f8b44851300dc84df0d5dcdd3d2348408564322be4c1698b20667160d61b1d13"
+#define UAV_NDI_SOURCE_HASH "7ed7ba506ebdb69ebdee890a5df50ea7374992084526a37722177c2a7a1d3dd2"
 
 typedef struct {
     double stage_u[1];   /* outputs of all loops, in stage order (inputs to later stages) */

@@ -351,7 +351,7 @@ INPUTS = ["Vt", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "xe", "ye
           "mode_rates", "p_cmd", "q_cmd", "r_cmd",  # mode_rates = 1: the inner loop tracks p/q/r_cmd directly
           # mode_guidance = 1: V/gamma/chi commands from ZEM guidance on a glide slope with flare (seed §3.5)
           "mode_guidance", "t", "gs_x0", "gs_y0", "gs_h0", "gs_heading", "gs_gamma_deg", "gs_h_flare",
-          "gs_tau_flare", "gs_speed", "gs_t0", "gs_damaged_target",
+          "gs_tau_flare", "gs_speed", "gs_t0", "gs_damaged_target", "gs_flare_sink_gain",
           # the wind (north, east, down) as INS and air data measure it: the guidance and the flight-path loop fly
           # the ground-referenced path (0: still air)
           "wind_n_est", "wind_e_est", "wind_d_est"]
@@ -415,7 +415,8 @@ def controller(loops: dict[str, Loop], dt: float = 0.02) -> Controller:
     # entered when the aircraft or its target (the along-track point P) is below h_flare: switching on the
     # aircraft's height alone left a few steps in which the ZEM already chased the flare curve's curvature
     # (a +1.7 deg gamma command spike at the entry)
-    g_c = ca.if_else(ca.fmin(i["h"], P[2]) < i["gs_h_flare"], g_flare, g_c)
+    in_flare = ca.fmin(i["h"], P[2]) < i["gs_h_flare"]
+    g_c = ca.if_else(in_flare, g_flare, g_c)
     chi_g = chi + ca.fmin(ca.fmax(g.dchi, -lim.dchi_max), lim.dchi_max)
     V_c = mg * vc_air + (1 - mg) * i["V_cmd"]
     gamma_c = mg * g_c + (1 - mg) * i["gamma_cmd"]
@@ -430,7 +431,15 @@ def controller(loops: dict[str, Loop], dt: float = 0.02) -> Controller:
                  freeze_on=(),
                  params=ca.vertcat(i["Vt"], i["beta"], i["h"], i["p"], i["q"], i["r"], speed.u[0], *ua[1:], *cfg,
                                    *est, i["alpha_trim"]))
-    outer_cmd = (path.u[0], 0.0, path.u[1])  # beta command 0: coordinated flight (seed §4.4.2)
+    # Flare sink-rate path (gs_flare_sink_gain K, rad of alpha per m/s; 0: none, as the seed's approach): in the
+    # flare the alpha command also gets K (h'_flare - h'), h' the inertial climb rate, ahead of the flight-path
+    # loop. From a gamma command to the sink rate the cascade takes ~3 s (alpha loop ~1 s, T_theta2 ~2 s with the
+    # half elevator), longer than a flare can wait for a gust's sink-rate error; this path acts on it at once.
+    # Continuous at the entry (there h'_flare is the slope's sink rate) and clamped to the path loop's alpha range.
+    d_alpha = mg * ca.if_else(in_flare, i["gs_flare_sink_gain"] * (hdot_flare + v_ned[2]), 0.0)
+    lo, hi = (float(v) for v in (loops["path"].u_lo[0], loops["path"].u_hi[0]))
+    alpha_ref = ca.fmin(ca.fmax(path.u[0] + d_alpha, lo), hi)
+    outer_cmd = (alpha_ref, 0.0, path.u[1])  # beta command 0: coordinated flight (seed §4.4.2)
     outer = Stage(loops["outer"], x=ca.vertcat(i["alpha"], i["beta"], mu),
                   ref=ca.vertcat(*[c for n, c in zip(("alpha", "beta", "mu"), outer_cmd) if n in OUTER_TRACK]),
                   setpoint=ca.vertcat(*outer_cmd),
@@ -441,7 +450,7 @@ def controller(loops: dict[str, Loop], dt: float = 0.02) -> Controller:
     inner = Stage(loops["inner"], x=ca.vertcat(i["p"], i["q"], i["r"]), ref=rate_ref, u_init=ca.vertcat(*ua[1:]),
                   params=ca.vertcat(i["Vt"], i["alpha"], i["beta"], mu, gamma, i["h"], speed.u[0], *cfg, *est,
                                     i["elevator_trim"], i["aileron_trim"], i["rudder_trim"]))
-    outputs = ca.vertcat(speed.u[0], inner.u, path.u, rate_ref, V_c, gamma_c, chi_c, above, right)
+    outputs = ca.vertcat(speed.u[0], inner.u, alpha_ref, path.u[1], rate_ref, V_c, gamma_c, chi_c, above, right)
     return Controller(list(i.values()), [speed, path, outer, inner], outputs,
                       ["throttle", "elevator", "aileron", "rudder", "alpha_cmd", "mu_cmd", "p_cmd_out",
                        "q_cmd_out", "r_cmd_out", "V_cmd_out", "gamma_cmd_out", "chi_cmd_out", "gs_above_m",

@@ -90,6 +90,8 @@ SIGNALS = Declarations(
               default=0.0, group="wind") for c, w in (("n", "north"), ("e", "east"), ("d", "down"))],
         par("gs_damaged_target", "1", "1: the virtual target flies at the aircraft's own airspeed (seed eq. "
             "3.31-3.32 literally); 0: at gs_speed", default=0.0, group=_GS),
+        par("gs_flare_sink_gain", "rad*s/m", "flare sink-rate path: in the flare the alpha command also gets this "
+            "times (the flare's climb rate - the inertial climb rate); 0: none", default=0.0, group=_GS),
     ],
     controller_outputs=[
         out("throttle", "1", "throttle command: " + _ENGINE),
