@@ -247,7 +247,7 @@ def fly(controller: Any, plant: Plant, duration_s: float, *, x0: np.ndarray, u0:
         actuators: Any = None, perturb: Callable[[float, np.ndarray], np.ndarray] | None = None,
         stop: Callable[[float, np.ndarray], bool] | None = None, dt: float | None = None,
         configure: Callable[[float, np.ndarray], Mapping[str, float]] | Mapping[str, float] | None = None,
-        disturbances: Any = None,
+        disturbances: Any = None, air_data: Any = None,
         reset: bool = True, stepping: str = "auto") -> Flight:
     """Fly ``controller`` (a loaded generated controller) against ``plant`` for ``duration_s`` seconds.
 
@@ -261,6 +261,9 @@ def fly(controller: Any, plant: Plant, duration_s: float, *, x0: np.ndarray, u0:
     constant configuration, set at every step.
     disturbances: an ftgc_codegen.environment.Disturbances (sensors, actuators, state jumps; and the environment of
     an AircraftPlant that has none), used where sensors/actuators/perturb are not given.
+    air_data: None, or an object with reset() and apply(x_measured, wind) -> (x, wind_estimate)
+    (environment.InertialSmoothing): what the controller is given as its air data and its wind_*_est inputs, from
+    the measured state and the wind at the plant's state; stepped in Python.
     stepping: "auto" steps the loop in C (ftgc_codegen.closed_loop_c, the same results bit for bit) when the plant is
     the generated AircraftPlant and no sensor, actuator or wind model needs Python each step, else in Python;
     "python" or "c" force one (an error if C cannot).
@@ -316,6 +319,8 @@ def fly(controller: Any, plant: Plant, duration_s: float, *, x0: np.ndarray, u0:
     x = np.array(x0, dtype=float)
     u0 = np.array(u0, dtype=float)
     plant.reset(x, u0)
+    if air_data is not None:
+        air_data.reset()
     if actuators is not None:
         actuators.reset(u0)
     u_cmd = u0.copy()
@@ -335,7 +340,8 @@ def fly(controller: Any, plant: Plant, duration_s: float, *, x0: np.ndarray, u0:
     if stepping != "python":
         from . import closed_loop_c
 
-        why = closed_loop_c.unsupported(controller, plant, sensors, actuators, AircraftPlant)
+        why = "air-data smoothing is stepped in Python" if air_data is not None else \
+            closed_loop_c.unsupported(controller, plant, sensors, actuators, AircraftPlant)
         if why is None:
             k_end = closed_loop_c.run(controller, plant, n=n, dt=dt, x=x, applied=applied, u_cmd=u_cmd,
                                       meas_c=meas_c, meas_s=meas_s, app_c=app_c, app_u=app_u, t_in=t_in,
@@ -362,12 +368,15 @@ def fly(controller: Any, plant: Plant, duration_s: float, *, x0: np.ndarray, u0:
             if hasattr(plant, "x"):
                 plant.x = x.copy()
         xm = sensors(x) if sensors is not None else x
+        w_est = None
+        if air_data is not None:
+            xm, w_est = air_data.apply(xm, wind_now(plant))
         buf[meas_c] = xm[meas_s]
         buf[app_c] = applied[app_u]
         if t_in is not None:
             buf[t_in] = t
         if wind_in.size:
-            buf[wind_in] = wind_now(plant)
+            buf[wind_in] = wind_now(plant) if w_est is None else w_est
         if schedule is not None:
             cmd.clear()
             schedule(t, cmd)

@@ -8,11 +8,14 @@
 - actuators.py: first-order lag per actuator (exact for a held command) and a whole-step transport delay.
 - perturb.py: state jumps at onset times.
 - spec.py: the CLI flags (``add_arguments``, ``from_args``) and campaign tables (``from_mapping``).
+- air_data.py: ``InertialSmoothing``, air data blended with the inertial velocity (what a controller may be given
+  instead of raw vane alpha and pitot airspeed; closed_loop.fly(air_data=...)).
 - bundle.py: ``Disturbances``, what a run steps: ``environment``, ``measure``, ``actuators``, ``perturb``, ``reset``,
   ``describe``.
 """
 
 from .actuators import Actuators
+from .air_data import InertialSmoothing
 from .bundle import Disturbances
 from .spec import (
     DisturbanceSpec,
@@ -26,4 +29,5 @@ from .turbulence import DrydenTurbulence, dryden_parameters
 from .units import DisturbanceSpecError
 
 __all__ = ["Actuators", "Disturbances", "DisturbanceSpec", "DisturbanceSpecError", "DrydenTurbulence",
-           "add_arguments", "dryden_parameters", "from_args", "from_mapping", "spec_from_args", "spec_from_mapping"]
+           "InertialSmoothing", "add_arguments", "dryden_parameters", "from_args", "from_mapping", "spec_from_args",
+           "spec_from_mapping"]

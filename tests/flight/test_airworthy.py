@@ -129,3 +129,19 @@ def test_a_crosswind_start_is_established_not_an_intercept():
                                                                  abs=0.05)
     assert np.abs(on["ye_m"]).max() < 1.0 and np.degrees(np.abs(on["aileron_rad"])).max() < 2.0
     assert np.abs(off["ye_m"]).max() > 20.0 and np.degrees(np.abs(off["aileron_rad"])).max() > 15.0
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_inertially_smoothed_air_data_calm_the_surfaces_in_turbulence(seed):
+    """Damaged B747 in level flight, moderate turbulence, 60 s: fed inertially smoothed air data
+    (environment.InertialSmoothing, 3 s) instead of raw vane alpha and pitot airspeed, the controller works the
+    elevator and throttle less (measured sigma: elevator -20 to -25 %, q -45 %, throttle -30 %) for the same air."""
+    from ftgc_codegen.environment import InertialSmoothing
+
+    d = spec_from_mapping({"turbulence": "moderate", "seed": seed})
+    raw = B.fly(60.0, None, damage=DAMAGE, disturbances=d)
+    sm = B.fly(60.0, None, damage=DAMAGE, disturbances=d, air_data=InertialSmoothing(3.0, 0.02))
+    for name, at_most in (("elevator_rad", 0.85), ("q_radps", 0.7), ("throttle", 0.85)):
+        assert np.std(sm[name]) <= at_most * np.std(raw[name]), name
+    # and it flies: the same height band
+    assert np.abs(sm["h_m"] - 3000.0).max() < 25.0
