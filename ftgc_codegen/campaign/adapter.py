@@ -165,7 +165,9 @@ class ScenarioAdapter:
         if set(kwargs) - {"disturbances"} or controller is not None:
             return None
         cmd = f"ftgc-gen sim {shlex.quote(self.name)} --duration {_fmt(duration_s)}"
-        cmd += f" --damage {shlex.quote(damage)}" if damage else ""  # quoted: safe to paste into a shell
+        # always said (quoted: safe to paste into a shell), '' too: a scenario's own default damage may not be
+        # healthy (b747-landing flies the seed's), and the campaign's run was flown with exactly this string
+        cmd += f" --damage {shlex.quote(damage)}" if self.accepts_damage else ""
         if "disturbances" in kwargs:
             cmd += " " + " ".join(shlex.quote(a) for a in disturbance_spec(kwargs["disturbances"]).cli_args())
         return cmd
