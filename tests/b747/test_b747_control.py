@@ -11,23 +11,13 @@ import scipy.linalg
 
 from ftgc_codegen import paths
 from ftgc_codegen.aircraft.rigid_body import flight_path_angles
-from ftgc_codegen.aircraft.trim import trim
-from ftgc_codegen.build import build, include_flags
+from ftgc_codegen.build import include_flags
 from ftgc_codegen.envelope import variables
 from ftgc_codegen.factor import augment, factorise, weights
 from ftgc_codegen.manifest import read_manifest
 from ftgc_codegen.models.b747.scenarios.flights import _doublet, fly
-from ftgc_codegen.registry import load_model
-from ftgc_codegen.runtime import load_controller
 
 DEG = np.pi / 180
-
-
-@pytest.fixture(scope="module")
-def setup():
-    build("b747")
-    m = load_model("b747")
-    return m, load_controller("b747"), trim(m.plant, 3000.0, 150.0)
 
 
 def _frozen(loop):

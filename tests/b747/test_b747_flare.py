@@ -6,19 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from ftgc_codegen.aircraft.trim import trim
-from ftgc_codegen.build import build
-from ftgc_codegen.registry import load_model
-from ftgc_codegen.runtime import load_controller
-
 DEG = math.pi / 180
-
-
-@pytest.fixture(scope="module")
-def setup():
-    build("b747")
-    m = load_model("b747")
-    return m, load_controller("b747"), trim(m.plant, 3000.0, 150.0)
 
 
 def _alpha_cmd(m, ctrl, tr, h, gain, mode_guidance=1.0, above_slope=None):
