@@ -40,6 +40,22 @@ def test_uav_campaign_loads() -> None:
     assert c.runs[0].call_key == c.runs[1].call_key and c.runs[0].key != c.runs[1].key  # one call, two rows
 
 
+def test_turbulent_landing_campaigns_fly_the_seeds_damage() -> None:
+    """Both landing campaigns name the scenario's own damage: "" would fly the healthy aircraft (it did, until the
+    campaign's rerun commands were made to reproduce their rows), and the air-data one pairs each seed."""
+    from ftgc_codegen.models.b747.scenarios.landing import APPROACH_DAMAGE
+
+    for name in ("b747_landing_turbulence.toml", "b747_landing_air_data.toml"):
+        c = load_campaign(CAMPAIGNS / name)
+        assert {r.damage for r in c.runs} == {APPROACH_DAMAGE}, name
+        assert all("--damage" in c.rerun_command(r) or "--rerun" in c.rerun_command(r) for r in c.runs)
+    c = load_campaign(CAMPAIGNS / "b747_landing_air_data.toml")
+    pairs = {}
+    for r in c.runs:
+        pairs.setdefault(r.kwargs["disturbances"]["seed"], set()).add(r.kwargs["air_data_smoothing_s"])
+    assert len(pairs) == 20 and all(v == {0.0, 3.0} for v in pairs.values())
+
+
 def test_monte_carlo_is_seeded_and_prefix_stable(tmp_path: Path) -> None:
     text = HEAD + 'sampling = "monte-carlo"\nsamples = {n}\nseed = 7\n' + """
 [parameters]

@@ -145,3 +145,12 @@ def test_inertially_smoothed_air_data_calm_the_surfaces_in_turbulence(seed):
         assert np.std(sm[name]) <= at_most * np.std(raw[name]), name
     # and it flies: the same height band
     assert np.abs(sm["h_m"] - 3000.0).max() < 25.0
+
+
+def test_landing_air_data_smoothing_argument_is_checked():
+    from ftgc_codegen.errors import FtgcError
+    from ftgc_codegen.models.b747.scenarios.landing import _landing
+
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(FtgcError, match="air_data_smoothing_s"):
+            _landing(duration_s=1.0, air_data_smoothing_s=bad)

@@ -363,12 +363,20 @@ class LandingSchedule:
 
 
 def _landing(duration_s: float = 900.0, damage: str = APPROACH_DAMAGE, disturbances: Any = None,
-             plant: Any = None) -> SimResult:
+             plant: Any = None, air_data_smoothing_s: float = 0.0) -> SimResult:
     """From 3000 m, clean at 150 m/s, down a -3 deg path: decelerating to the final approach speed (71.6 m/s, CR-2144
     FC1's lift coefficient at the model's weight), configuring on the way (flaps by placard, gear with flaps 20,
     speedbrake stowed before flaps 20), with the seed's damage (elevator 50 %, aileron and rudder 20 % effectiveness
-    loss, 20 % thrust loss), flared and landed in the touchdown zone."""
+    loss, 20 % thrust loss), flared and landed in the touchdown zone.
+    air_data_smoothing_s > 0: the controller gets inertially smoothed air data with that time constant
+    (environment.InertialSmoothing; 0: raw air data, the default the loops were designed on)."""
+    from ftgc_codegen.environment import InertialSmoothing
     from ftgc_codegen.plants import plant_factory
+
+    if not (math.isfinite(air_data_smoothing_s) and air_data_smoothing_s >= 0.0):
+        raise FtgcError(f"air_data_smoothing_s must be a finite number >= 0 s (0: raw air data), got "
+                        f"{air_data_smoothing_s}")
+    extra = {"air_data": InertialSmoothing(air_data_smoothing_s, 0.02)} if air_data_smoothing_s > 0.0 else {}
 
     ac, tr = b747_trim()
     sched = LandingSchedule(ac, 0.02, trim=getattr(plant_factory(plant), "trim", None))
@@ -380,7 +388,7 @@ def _landing(duration_s: float = 900.0, damage: str = APPROACH_DAMAGE, disturban
 
     r = fly(duration_s, lambda t, c: sched.commands(t, c, state["x"]), damage=damage, guidance=LANDING,
             stop=lambda t, x: x[11] <= 0.0, configure=configure, disturbances=disturbances,
-            track_deg=LANDING["gs_heading"], plant=plant)
+            track_deg=LANDING["gs_heading"], plant=plant, **extra)
     s = _series(r)
     tl = np.array(sched.trim_log)
     s["elevator_trim_deg"] = np.degrees(np.interp(s["t_s"], tl[:, 0], tl[:, 1]))
@@ -402,6 +410,7 @@ def _landing(duration_s: float = 900.0, damage: str = APPROACH_DAMAGE, disturban
 
 register(Scenario("b747-landing", "B747 from 3000 m clean at 150 m/s, decelerating and configuring (flaps, gear) to a "
                   "-3 deg final at 71.6 m/s in the landing configuration, with the seed's damage, to a touchdown in "
-                  "the zone", _landing, 900.0, accepts=("damage", "disturbances", "plant")))
+                  "the zone", _landing, 900.0, accepts=("damage", "disturbances", "plant", "air_data_smoothing_s"),
+                  defaults={"air_data_smoothing_s": 0.0}))
 
 
