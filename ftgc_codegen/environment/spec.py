@@ -322,6 +322,12 @@ class DisturbanceSpec:
                     or self.microbursts or self.sensor_noise or self.sensor_bias or self.lag or self.delay_s
                     or self.perturbations)
 
+    @property
+    def has_wind(self) -> bool:
+        """Any air-mass motion: steady wind, crosswind, turbulence, gust, shear layer or microburst."""
+        return bool(self.winds or self.crosswinds or self.turbulence or self.gusts or self.layers
+                    or self.microbursts)
+
     def cli_args(self) -> list[str]:
         """The ``ftgc-gen sim`` arguments that give this spec (for a rerun command)."""
         return [a for flag, text in self.args for a in (flag, text)]

@@ -362,21 +362,33 @@ class LandingSchedule:
         self.trim_log.append((t, self.trim_inputs["elevator_trim"]))
 
 
+# The landing's controller gets inertially smoothed air data (environment.InertialSmoothing) with this time
+# constant, as a transport's air-data/inertial system gives its autopilot. The turbulent-landing campaigns, raw
+# against smoothed over the same 20 seeds (campaigns/b747_landing_air_data.toml and its light-turbulence twin):
+# the elevator's time at a stop falls to at most 2.7 s in every run (raw: 2.7-11 s in moderate), its oscillation
+# RMS from 3.5 to 1.4 deg (moderate) and 2.7 to 1.0 deg (light); zone + sink + lateral together 10 -> 7 of 20 in
+# moderate (paired, 5 runs lost and 2 won: not significant, exact McNemar p 0.45) and 12 -> 18 of 20 in light.
+# Without a wind it is the identity.
+AIR_DATA_SMOOTHING_S = 3.0
+
+
 def _landing(duration_s: float = 900.0, damage: str = APPROACH_DAMAGE, disturbances: Any = None,
-             plant: Any = None, air_data_smoothing_s: float = 0.0) -> SimResult:
+             plant: Any = None, air_data_smoothing_s: float = AIR_DATA_SMOOTHING_S) -> SimResult:
     """From 3000 m, clean at 150 m/s, down a -3 deg path: decelerating to the final approach speed (71.6 m/s, CR-2144
     FC1's lift coefficient at the model's weight), configuring on the way (flaps by placard, gear with flaps 20,
     speedbrake stowed before flaps 20), with the seed's damage (elevator 50 %, aileron and rudder 20 % effectiveness
     loss, 20 % thrust loss), flared and landed in the touchdown zone.
     air_data_smoothing_s > 0: the controller gets inertially smoothed air data with that time constant
-    (environment.InertialSmoothing; 0: raw air data, the default the loops were designed on)."""
+    (environment.InertialSmoothing, AIR_DATA_SMOOTHING_S); 0: raw vane alpha and pitot airspeed."""
     from ftgc_codegen.environment import InertialSmoothing
     from ftgc_codegen.plants import plant_factory
 
     if not (math.isfinite(air_data_smoothing_s) and air_data_smoothing_s >= 0.0):
         raise FtgcError(f"air_data_smoothing_s must be a finite number >= 0 s (0: raw air data), got "
                         f"{air_data_smoothing_s}")
-    extra = {"air_data": InertialSmoothing(air_data_smoothing_s, 0.02)} if air_data_smoothing_s > 0.0 else {}
+    windy = disturbances is not None and disturbances.has_wind  # in still air the smoothing is the identity
+    extra = {"air_data": InertialSmoothing(air_data_smoothing_s, 0.02)} if air_data_smoothing_s > 0.0 and windy \
+        else {}
 
     ac, tr = b747_trim()
     sched = LandingSchedule(ac, 0.02, trim=getattr(plant_factory(plant), "trim", None))
@@ -411,6 +423,6 @@ def _landing(duration_s: float = 900.0, damage: str = APPROACH_DAMAGE, disturban
 register(Scenario("b747-landing", "B747 from 3000 m clean at 150 m/s, decelerating and configuring (flaps, gear) to a "
                   "-3 deg final at 71.6 m/s in the landing configuration, with the seed's damage, to a touchdown in "
                   "the zone", _landing, 900.0, accepts=("damage", "disturbances", "plant", "air_data_smoothing_s"),
-                  defaults={"air_data_smoothing_s": 0.0}))
+                  defaults={"air_data_smoothing_s": AIR_DATA_SMOOTHING_S}))
 
 
