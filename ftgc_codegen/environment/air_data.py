@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from ..errors import FtgcError
-from .bundle import dcm_body_from_ned
+from .bundle import air_velocity_body, dcm_body_from_ned
 
 
 class InertialSmoothing:
@@ -53,8 +53,7 @@ class InertialSmoothing:
         Vt, al, be, phi, th, psi = (float(v) for v in x[:6])
         C_bn = dcm_body_from_ned(phi, th, psi)
         d = d - C_bn[1] * (C_bn[1] @ d)  # keep the body-y (sideslip) part in the air data
-        v_b = np.array([Vt * math.cos(al) * math.cos(be), Vt * math.sin(be), Vt * math.sin(al) * math.cos(be)])
-        v_b = v_b + C_bn @ d
+        v_b = air_velocity_body(Vt, al, be) + C_bn @ d
         V = float(np.linalg.norm(v_b))
         if not V > 0.0:
             return x, w

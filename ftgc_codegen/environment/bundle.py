@@ -49,6 +49,12 @@ def dcm_body_from_ned(phi: float, theta: float, psi: float) -> np.ndarray:
                      [cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct]])
 
 
+def air_velocity_body(Vt: float, alpha: float, beta: float) -> np.ndarray:
+    """(u, v, w) of the air-relative velocity in body axes from airspeed, alpha and beta (seed eq. 2.28)."""
+    return np.array([Vt * math.cos(alpha) * math.cos(beta), Vt * math.sin(beta),
+                     Vt * math.sin(alpha) * math.cos(beta)])
+
+
 def _rz(psi: float) -> np.ndarray:
     c, s = math.cos(psi), math.sin(psi)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -74,7 +80,7 @@ class Disturbances:
             ts = spec.turbulence
             self.turbulence = DrydenTurbulence(w20=ts.w20, poe_row=ts.poe_row, wingspan=wingspan,
                                                seed=self.seed if ts.seed is None else ts.seed)
-        self._has_wind = bool(self.steady or self.turbulence or spec.gusts or spec.layers or spec.microbursts)
+        self._has_wind = spec.has_wind
         # sensors
         noise: dict[str, float] = {}
         if spec.sensor_noise is not None:
@@ -159,8 +165,7 @@ class Disturbances:
         C_bn = dcm_body_from_ned(phi, th, psi)
         w0 = self._deterministic(n, e, h_agl, self._s)
         pqr_b = np.zeros(3)
-        v_air = C_bn.T @ np.array([Vt * math.cos(al) * math.cos(be), Vt * math.sin(be),
-                                   Vt * math.sin(al) * math.cos(be)])
+        v_air = C_bn.T @ air_velocity_body(Vt, al, be)
         if self.turbulence is not None:
             if self.spec.turbulence.frame == "heading":
                 R_nF = _rz(psi)
@@ -193,8 +198,7 @@ class Disturbances:
             return x
         Vt, al, be, phi, th, psi = (float(v) for v in x[:6])
         w = self._deterministic(float(x[9]), float(x[10]), float(x[11]) - self.ground_altitude, 0.0)
-        v_air = dcm_body_from_ned(phi, th, psi).T @ np.array(
-            [Vt * math.cos(al) * math.cos(be), Vt * math.sin(be), Vt * math.sin(al) * math.cos(be)])
+        v_air = dcm_body_from_ned(phi, th, psi).T @ air_velocity_body(Vt, al, be)
         vh = math.hypot(v_air[0], v_air[1])
         chi = math.atan2(v_air[1], v_air[0])  # the track to keep
         w_cross = -w[0] * math.sin(chi) + w[1] * math.cos(chi)
