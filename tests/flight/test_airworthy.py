@@ -92,6 +92,7 @@ def test_seed_approach_is_airworthy():
         assert m[f"{s}_rate_saturated_frac"] <= 0.01, s
     assert m["elevator_flare_position_saturated_s"] == 0.0
     assert m["landed"] and m["riccati_fallbacks"] == 0
+    assert m["alpha_past_stall_break_s"] == 0.0 and m["alpha_stall_margin_min_deg"] > 2.0  # measured 4.7 deg
 
 
 def test_real_landing_touches_down_in_the_zone():
@@ -115,6 +116,8 @@ def test_real_landing_touches_down_in_the_zone():
     assert m["airspeed_max_error_after_60s_mps"] <= 2.0
     assert m["throttle_off_limits_frac"] >= 0.95
     assert m["operating_point_trim_failures"] == 0
+    # never past the lift's knee (measured: 10.7 deg in the flare, 1.6 deg below the break)
+    assert m["alpha_past_stall_break_s"] == 0.0 and m["alpha_stall_margin_min_deg"] > 0.5
 
 
 def test_a_crosswind_start_is_established_not_an_intercept():

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ftgc_codegen.scenarios.flight_metrics import actuator_metrics, ringing
+from ftgc_codegen.scenarios.flight_metrics import actuator_metrics, ringing, stall_margin
 
 DEG = np.pi / 180.0
 
@@ -31,6 +31,22 @@ def test_flight_metrics_see_a_rate_limit_cycle_and_chatter():
     # ringing: a 3 Hz burst on a slow trend is found at 3 Hz
     r = ringing(t, 0.1 * t + 2.0 * np.sin(2 * np.pi * 3.0 * t) * (t < 6), 1.0, t < 6)
     assert abs(r["hz"] - 3.0) < 0.3 and r["rms"] > 1.0
+
+
+def test_stall_margin_counts_the_time_past_the_break():
+    """alpha = a0 + A sin(w t) spends arccos((a_s - a0) / A) / pi of each period above a_s (a_s within a0 +- A);
+    the margin is a_s - (a0 + A)."""
+    dt = 0.001
+    t = np.arange(0.0, 100.0, dt)  # 20 whole periods of 5 s
+    a0, A, a_s = 9.0 * DEG, 4.0 * DEG, 12.3 * DEG
+    m = stall_margin(t, a0 + A * np.sin(2 * np.pi * t / 5.0), a_s)
+    assert m["alpha_max_deg"] == pytest.approx(13.0, abs=1e-6)
+    assert m["alpha_stall_margin_min_deg"] == pytest.approx(-0.7, abs=1e-6)
+    above = 100.0 * np.arccos((a_s - a0) / A) / np.pi
+    assert m["alpha_past_stall_break_s"] == pytest.approx(above, abs=0.05)  # 40 crossings of 1 ms each
+    calm = stall_margin(t, np.full(t.size, a0), a_s)
+    assert calm["alpha_past_stall_break_s"] == 0.0 and calm["alpha_stall_margin_min_deg"] == pytest.approx(3.3)
+    assert np.isnan(stall_margin(t[:0], t[:0], a_s)["alpha_max_deg"])
 
 
 def test_persistence_tells_a_sustained_oscillation_from_gust_response():

@@ -16,7 +16,7 @@ import numpy as np
 from ftgc_codegen.closed_loop import StateBelow
 from ftgc_codegen.errors import FtgcError
 from ftgc_codegen.scenarios.base import Scenario, SimResult, register
-from ftgc_codegen.scenarios.flight_metrics import running_trim
+from ftgc_codegen.scenarios.flight_metrics import running_trim, stall_margin
 
 from .flights import ALT0, V0, actuator_metrics, b747_trim, flight_path_series, fly
 
@@ -86,6 +86,7 @@ def _series(r: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
             "xe_m": r["xe_m"], "ye_m": r["ye_m"], "h_m": r["h_m"], "gs_above_m": r["ctrl_gs_above_m"],
             "gs_right_m": r["ctrl_gs_right_m"], "flaps_deg": r["flaps_deg"], "gear": r["gear"],
             "speedbrake": r["speedbrake"], "wind_n_mps": r["wind_n_mps"], "wind_e_mps": r["wind_e_mps"],
+            "alpha_stall_deg": np.full(r["t_s"].size, math.degrees(b747_trim()[0].stall_alpha())),
             "status": r["status"], "fallbacks": r["fallbacks"]}
 
 
@@ -122,6 +123,9 @@ def _common_metrics(r: dict, s: dict, gs: dict, t_after: float) -> dict:
     win = (t >= 60.0) & (t < flare_t0)
     m["elevator_max_excursion_from_running_trim_60s_to_flare_deg"] = _maxabs((de - running_trim(t, de))[win])
     m.update(touchdown(r, gs))
+    # the air-relative alpha against the model's stall break (the Hanke flaps-up knee, which its lift keeps in
+    # every configuration): in turbulence the gusts reach it before the lift loss shows in the path
+    m.update(stall_margin(t, r["alpha_rad"], b747_trim()[0].stall_alpha()))
     m.update(actuator_metrics(r))
     m.update({k.replace("elevator_", "elevator_flare_"): v for k, v in actuator_metrics(r, in_flare).items()
               if k.startswith("elevator_") and ("saturated" in k)})
@@ -141,7 +145,9 @@ def _figures(title: str, seed: bool) -> list[dict]:
             {"file": "lateral_surfaces.png", "title": f"{title}: aileron and rudder",
              "y": ["aileron_deg", "rudder_deg"], "ylabel": "deflection (deg)"},
             {"file": "glide_slope_deviation.png", "title": f"{title}: distance from the path",
-             "y": ["gs_above_m", "gs_right_m"], "ylabel": "distance (m)"}]
+             "y": ["gs_above_m", "gs_right_m"], "ylabel": "distance (m)"},
+            {"file": "alpha.png", "title": f"{title}: angle of attack and the stall break",
+             "y": ["alpha_deg", "alpha_stall_deg"], "ylabel": "alpha (deg)"}]
 
 
 # ------------------------------------------------------------------------------------------ the seed's approach
