@@ -215,7 +215,7 @@ def _combine(runs: dict[str, tuple[dict, dict]], figs: list[dict], extra_series:
 _VARIANT_SERIES = ("gamma_deg", "gamma_cmd_deg", "Vt_mps", "V_cmd_mps", "throttle", "elevator_deg",
                    "elevator_trim_deg", "aileron_deg",
                    "rudder_deg", "alpha_deg", "phi_deg", "beta_deg", "xe_m", "ye_m", "h_m", "gs_above_m",
-                   "gs_right_m", "flaps_deg", "gear", "speedbrake")
+                   "gs_right_m", "flaps_deg", "gear", "speedbrake", "alpha_stall_deg")
 
 
 def _variants(variant: str, informed_possible: bool = True) -> tuple[str, ...]:
