@@ -61,7 +61,7 @@ def _metrics(r: dict, capture_s: float = 15.0) -> dict:
     t = r["t_s"]
     after = t > capture_s
     de = r["elevator_deg"]
-    from ftgc_codegen.scenarios.flight_metrics import actuators_report
+    from ftgc_codegen.scenarios.flight_metrics import actuators_report, stall_margin
 
     from .aircraft import make_aircraft
     from .model import U_HI, U_LO
@@ -71,12 +71,12 @@ def _metrics(r: dict, capture_s: float = 15.0) -> dict:
     lim = {"throttle": (U_LO[0], U_HI[0], spec["throttle"].rate, "-"),
            "elevator": (U_LO[1], U_HI[1], spec["elevator"].rate, "rad")}
     act = actuators_report(t, {"throttle": r["throttle"], "elevator": np.radians(de)}, lim)
-    return {**act,
+    stall = stall_margin(t, np.radians(r["alpha_deg"]), np.radians(r["stall_alpha_deg"]))
+    return {**act, **stall,
         "distance_error_max_after_capture_m": float(np.abs(r["distance_above_path_m"][after]).max()) if after.any()
         else float("nan"),
         "distance_error_rms_after_capture_m": float(np.sqrt(np.mean(r["distance_above_path_m"][after] ** 2)))
         if after.any() else float("nan"),
-        "alpha_max_deg": float(r["alpha_deg"].max()),
         "stall_alpha_deg": float(r["stall_alpha_deg"]),
         "elevator_saturated_time_s": float(sat.sum() * (t[1] - t[0])),
         "landed": bool(r["h_m"][-1] <= 0.05),
