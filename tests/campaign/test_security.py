@@ -6,7 +6,6 @@ from __future__ import annotations
 import subprocess
 import sys
 import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -98,18 +97,22 @@ def test_campaigns_started_at_once_on_a_stale_lock_take_it_once(tmp_path: Path) 
                           text=True).stdout.strip()  # a pid that has exited: the stale owner
     for _ in range(60):
         (tmp_path / ".campaign.lock").write_text(dead)
-        start, wins, lock = threading.Barrier(4), [], threading.Lock()
+        start, wins, done = threading.Barrier(4), [], threading.Condition()
 
-        def contend(start: threading.Barrier = start, wins: list = wins, lock: threading.Lock = lock) -> None:
+        def contend(start: threading.Barrier = start, wins: list = wins, done: threading.Condition = done) -> None:
             start.wait()
             try:
                 with FolderLock(tmp_path):
-                    with lock:
+                    with done:
                         wins.append(1)
-                    time.sleep(0.02)  # hold it while the others try
+                        done.notify_all()
+                        # hold it until every other start has tried (a fixed 20 ms hold let a thread that the
+                        # loaded machine scheduled late take the lock after it was released, a legal second win)
+                        done.wait_for(lambda: len(wins) == 4, timeout=10.0)
             except CampaignError:
-                with lock:
+                with done:
                     wins.append(0)
+                    done.notify_all()
 
         threads = [threading.Thread(target=contend) for _ in range(4)]
         for t in threads:
