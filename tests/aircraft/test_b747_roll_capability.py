@@ -86,3 +86,45 @@ def test_clean_aircraft_is_the_seeds(ac):
             ac.sp_dCl_da = saved
     assert out[0] == out[2]  # flaps up: unchanged
     assert out[1] != out[3]  # flaps out: the spoilers act
+
+
+@pytest.mark.parametrize("fc", [3, 5])
+def test_gust_roll_authority_derivatives_are_cr2144s(ac, fc, shared_data):
+    """The authority figure's primed derivatives at CR-2144's clean FC3 / FC5 (the model's weight and inertia)
+    against Table IX-8, and its ratio recomputed from the published ones."""
+    import json
+
+    from ftgc_codegen.aircraft.trim import trim
+    from ftgc_codegen.environment.turbulence import dryden_parameters, level_parameters, sigma_p
+
+    path = shared_data / "b747" / "cr2144_747.json"
+    if not path.is_file():
+        pytest.skip(f"CR-2144 tables not found at {path} (set FTGC_SHARED_DATA)")
+    data = json.loads(path.read_text())
+    cond, lat = data["flight_conditions_TableIX3"], data["dimensional_TableIX8_lat_body_primed"]
+    k = cond["FC"].index(fc)
+    V, h = cond["VT_fps"][k] * 0.3048, cond["h_ft"][k] * 0.3048
+    tr = trim(ac, h, V, gamma=0.0, controls=ac.trim_controls())
+    r = L.gust_roll_authority(ac, tr, "moderate", 0.8)
+    for key, col in (("L_p", "LP"), ("L_beta", "LB"), ("L_da", "LDA")):
+        assert r[key] == pytest.approx(lat[col][k], rel=0.01), key
+    w20, row = level_parameters("moderate")
+    P = dryden_parameters(h, w20, row)
+    gust = math.hypot(lat["LP"][k] * sigma_p(P.sigma_w, P.L_w, ac.b), lat["LB"][k] * P.sigma_v / V)
+    assert r["ratio"] == pytest.approx(lat["LDA"][k] * 0.8 * math.radians(20.0) / gust, rel=0.02)
+
+
+def test_gust_roll_authority_clean_against_landing(ac, tr):
+    """What the closing note rests on: in moderate turbulence the damaged clean aircraft's inboard ailerons (the
+    seed's eq. 2.42) cannot balance a 1-sigma gust moment, while the landing configuration (with the spoilers'
+    share) balances about two sigma at 10 m."""
+    from ftgc_codegen.aircraft.trim import trim
+
+    clean = trim(ac, 2600.0, 145.0, gamma=math.radians(-3.0), controls=ac.trim_controls(speedbrake=1.0))
+    rc = L.gust_roll_authority(ac, clean, "moderate", 0.8)
+    rl = L.gust_roll_authority(ac, tr, "moderate", 0.8, h_agl=10.0)
+    assert rc["ratio"] < 1.0 < 1.5 < rl["ratio"] < 2.5, (rc["ratio"], rl["ratio"])
+    # the same aircraft in light turbulence: the figure scales with the gusts (sigma_w 0.1 W20, W20 15 vs 30 kt)
+    ll = L.gust_roll_authority(ac, tr, "light", 0.8, h_agl=10.0)
+    assert ll["ratio"] == pytest.approx(2.0 * rl["ratio"], rel=1e-6)
+    assert rc["at_stop_frac"] == pytest.approx(math.erfc(rc["ratio"] / math.sqrt(2.0)))

@@ -198,3 +198,21 @@ def test_landing_hands_its_air_data_over_to_raw_into_the_flare(monkeypatch):
     assert seen[0].raw_below == (L.AIR_DATA_RAW_BELOW_M, h_f) and L.AIR_DATA_RAW_BELOW_M > h_f
     assert seen[1].raw_below is None and seen[2].raw_below == (60.0, h_f) and seen[3] is None
     assert seen[0].smoothed_share(h_f + 100.0) == 1.0 and seen[0].smoothed_share(h_f) == 0.0
+
+
+def test_aileron_saturation_is_split_by_configuration():
+    """landing.aileron_saturation_by_configuration against a hand count on a synthetic record: the aileron at its
+    +20 deg stop for 10 s flaps up, 3 s at flaps 10 (in neither share) and 5 s at flaps 30, inside its travel
+    otherwise."""
+    from ftgc_codegen.models.b747.scenarios.landing import aileron_saturation_by_configuration
+
+    dt = 0.02
+    t = np.arange(0.0, 100.0, dt)
+    flaps = np.where(t < 40.0, 0.0, np.where(t < 60.0, 10.0, 30.0))
+    ail = np.where((t >= 10) & (t < 20) | (t >= 45) & (t < 48) | (t >= 70) & (t < 75), 20.0, 5.0 * np.sin(t))
+    r = {"t_s": t, "flaps_deg": flaps, "throttle": np.full(t.size, 0.4), "elevator_rad": np.zeros(t.size),
+         "aileron_rad": np.radians(ail), "rudder_rad": np.zeros(t.size)}
+    m = aileron_saturation_by_configuration(r)
+    assert m["aileron_position_saturated_flaps_up_s"] == pytest.approx(10.0, abs=2 * dt)
+    assert m["aileron_position_saturated_flaps_30_s"] == pytest.approx(5.0, abs=2 * dt)
+    assert B.actuator_metrics(r)["aileron_position_saturated_s"] == pytest.approx(18.0, abs=3 * dt)

@@ -83,3 +83,34 @@ def size_roll_spoilers(ac: Any, V: float, flaps: float = 30.0) -> float:
     finally:
         ac.sp_dCl_da = saved
     return max(0.0, 0.05 * (CRITERION_BANK_DEG - b0) / (b1 - b0))
+
+
+def gust_roll_authority(ac: Any, tr: Any, level: str = "moderate", lam_aileron: float = 1.0,
+                        h_agl: float | None = None) -> dict[str, float]:
+    """The lateral control's largest roll acceleration against the 1-sigma roll accelerations of Dryden turbulence
+    (environment/turbulence.py, MIL-F-8785C) at the trim ``tr``, on the linearised model (primed body-axis
+    derivatives, the Ixz coupling included): the rolling gust p_g through L'_p (sigma_p) and the side gust v_g
+    through L'_beta (sigma_v / V); p_g (from w_g's spanwise gradient) and v_g are independent. ``lam_aileron``: the
+    aileron's effectiveness (the seed's damage: 0.8); ``h_agl``: the height for the turbulence (default the trim's).
+
+    ratio = L'_da da_max / sqrt((L'_p sigma_p)^2 + (L'_beta sigma_v / V)^2); a controller that cancelled every gust
+    moment exactly would hold its lateral control at a stop the fraction erfc(ratio / sqrt 2) of the time (a normal
+    moment; more in practice, since a loop also has to roll the aircraft back)."""
+    from ftgc_codegen.aircraft.linearize import linearize
+    from ftgc_codegen.environment.turbulence import dryden_parameters, level_parameters, sigma_p
+
+    x, u = np.asarray(tr.x, float), np.asarray(tr.u, float)
+    A, B = linearize(ac, x, u)
+    ia = list(ac.input_names).index("aileron")
+    V, h = float(x[0]), float(x[11] if h_agl is None else h_agl)
+    w20, row = level_parameters(level)
+    P = dryden_parameters(h, w20, row)
+    sp = sigma_p(P.sigma_w, P.L_w, ac.b)
+    Lp, Lb, Lda = float(A[6, 6]), float(A[6, 2]), float(B[6, ia])
+    da_max = min(abs(ac.inputs[ia].lo), abs(ac.inputs[ia].hi))
+    gust_p, gust_v = abs(Lp) * sp, abs(Lb) * P.sigma_v / V
+    control = abs(Lda) * lam_aileron * da_max
+    ratio = control / math.hypot(gust_p, gust_v)
+    return {"sigma_p_radps": sp, "sigma_v_mps": P.sigma_v, "L_p": Lp, "L_beta": Lb, "L_da": Lda,
+            "gust_p_radps2": gust_p, "gust_v_radps2": gust_v, "control_radps2": control, "ratio": ratio,
+            "at_stop_frac": math.erfc(ratio / math.sqrt(2.0))}

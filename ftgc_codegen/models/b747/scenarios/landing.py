@@ -136,7 +136,19 @@ def _common_metrics(r: dict, s: dict, gs: dict, t_after: float) -> dict:
     m.update(actuator_metrics(r))
     m.update({k.replace("elevator_", "elevator_flare_"): v for k, v in actuator_metrics(r, in_flare).items()
               if k.startswith("elevator_") and ("saturated" in k)})
+    m.update(aileron_saturation_by_configuration(r))
     return m
+
+
+def aileron_saturation_by_configuration(r: dict[str, np.ndarray]) -> dict[str, float]:
+    """The ailerons' time at a stop flaps up and at flaps 30 apart (actuator_metrics over each): clean, the seed's
+    inboard ailerons (eq. 2.42) balance less than a 1-sigma rolling moment of moderate turbulence, at flaps 30 (with
+    the spoilers' share) about two sigma near the ground (lateral_control.gust_roll_authority)."""
+    out = {}
+    for name, win in (("flaps_up", r["flaps_deg"] <= 0.0), ("flaps_30", r["flaps_deg"] >= 30.0)):
+        out[f"aileron_position_saturated_{name}_s"] = \
+            actuator_metrics(r, win)["aileron_position_saturated_s"] if win.any() else 0.0
+    return out
 
 
 SWING_WINDOW_S = 200.0  # the slow-swing figures look at this long before the flare: the final, settled approach
