@@ -36,7 +36,8 @@ MAX_FILE_BYTES = 1_000_000  # a campaign file is a page or two; a grid of 100 00
 SAMPLINGS = ("grid", "monte-carlo")
 CAMPAIGN_KEYS = {"name", "description", "scenario", "sampling", "samples", "seed", "duration_s", "damage",
                  "success", "controllers", "models"}
-REPORT_KEYS = {"map", "histograms", "worst_by", "worst_order", "worst", "bins", "dispersion", "dispersion_by"}
+REPORT_KEYS = {"map", "histograms", "worst_by", "worst_order", "worst", "bins", "dispersion", "dispersion_by",
+               "criteria"}
 GRID_FORMS = ("values", "linspace", "same_as", "value")
 MC_FORMS = ("values", "choice", "uniform", "normal", "linspace", "same_as", "value")
 
@@ -230,6 +231,8 @@ class ReportSpec:
     # listed values of dispersion_by
     dispersion: dict[str, tuple[float, float]] = field(default_factory=dict)
     dispersion_by: str | None = None
+    # name -> criteria the report counts beside the success criteria (campaign/counts.py), grouped as dispersion_by
+    criteria: dict[str, Criteria] = field(default_factory=dict)
 
 
 @dataclass
@@ -454,11 +457,28 @@ def _report(r: Any, params: list[Parameter], success: Criteria) -> ReportSpec:
     if wb is not None and not isinstance(wb, str):
         raise CampaignError("[report] worst_by must name a metric")
     disp, by = _dispersion(r, params)
-    return ReportSpec(list(m), list(hist), wb, order, worst, bins, disp, by)
+    return ReportSpec(list(m), list(hist), wb, order, worst, bins, disp, by, _criteria(r))
+
+
+def _criteria(r: dict[str, Any]) -> dict[str, Criteria]:
+    """[report] criteria = { name = "expression" }: more criteria the report counts (the success grammar)."""
+    d = r.get("criteria", {})
+    if not isinstance(d, dict):
+        raise CampaignError('[report] criteria must be a table: name = "expression" (the success grammar)')
+    out = {}
+    for k, v in d.items():
+        if not isinstance(v, str):
+            raise CampaignError(f"[report] criteria.{k}: expected an expression as text, got {v!r}")
+        try:
+            out[k] = Criteria(v)
+        except FtgcError as exc:
+            raise CampaignError(f"[report] criteria.{k}: {exc}") from None
+    return out
 
 
 def _dispersion(r: dict[str, Any], params: list[Parameter]) -> tuple[dict[str, tuple[float, float]], str | None]:
-    """[report] dispersion = { metric = [lo, hi] } (inf / -inf for one side) and dispersion_by = a parameter."""
+    """[report] dispersion = { metric = [lo, hi] } (inf / -inf for one side) and dispersion_by = a parameter (it
+    groups the criteria counts too)."""
     d = r.get("dispersion", {})
     if not isinstance(d, dict):
         raise CampaignError("[report] dispersion must be a table: metric = [lo, hi] (inf or -inf for no limit)")
@@ -476,8 +496,8 @@ def _dispersion(r: dict[str, Any], params: list[Parameter]) -> tuple[dict[str, t
         if by not in listed:
             raise CampaignError(f"[report] dispersion_by: {by!r} is not a swept parameter with listed values; "
                                 f"those are: {', '.join(listed) or 'none'}")
-        if not out:
-            raise CampaignError("[report] dispersion_by needs a [report] dispersion table")
+        if not out and not r.get("criteria"):
+            raise CampaignError("[report] dispersion_by needs a [report] dispersion or criteria table")
     return out, by
 
 

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from .counts import markdown as counts_markdown
 from .dispersion import markdown as dispersion_markdown
 from .spec import Campaign, Parameter
 from .summary import Summary
@@ -226,6 +227,7 @@ def write_report(c: Campaign, rows: list[dict[str, Any]], out: Path, summary: Su
     if hists:
         md += ["## Metric distributions", "", "Dashed lines: thresholds in the success criteria.", ""]
         md += [f"![{h}]({h})" for h in hists] + [""]
+    md += counts_markdown(c, rows)
     md += dispersion_markdown(c, rows)
     worst = worst_cases(c, rows)
     if worst:

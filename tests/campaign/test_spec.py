@@ -45,7 +45,8 @@ def test_turbulent_landing_campaigns_fly_the_seeds_damage() -> None:
     campaign's rerun commands were made to reproduce their rows), and the air-data one pairs each seed."""
     from ftgc_codegen.models.b747.scenarios.landing import AIR_DATA_RAW_BELOW_M, APPROACH_DAMAGE
 
-    for name in ("b747_landing_turbulence.toml", "b747_landing_air_data.toml", "b747_landing_flare_air_data.toml"):
+    for name in ("b747_landing_turbulence.toml", "b747_landing_turbulence_seeds_20_59.toml",
+                 "b747_landing_air_data.toml", "b747_landing_flare_air_data.toml"):
         c = load_campaign(CAMPAIGNS / name)
         assert {r.damage for r in c.runs} == {APPROACH_DAMAGE}, name
         assert all("--damage" in c.rerun_command(r) or "--rerun" in c.rerun_command(r) for r in c.runs)
@@ -119,7 +120,7 @@ BAD = [
     ("aileron = [1.0, 0.8]", "aileron = [1.0, 0.8]\n[report]\ndispersion_by = \"elevator\"\n[report.dispersion]\n"
      "x = [0, 1]", "dispersion_by: 'elevator' is not a swept parameter"),
     ("aileron = [1.0, 0.8]", "aileron = [1.0, 0.8]\n[report]\ndispersion_by = \"aileron\"",
-     "needs a [report] dispersion table"),
+     "needs a [report] dispersion or criteria table"),
 ]
 
 
