@@ -94,6 +94,11 @@ def test_random_systems_vs_scipy(lib):
         P, K = ws.P, ws.K
         assert np.all(np.isfinite(P)) and np.all(np.isfinite(K))
         res = care_residual(A, B, Q, R, P)
+        if res > TOL:
+            # numpy's double-precision residual has its own rounding error, which for cond(P) ~ 1e13 and the BLAS
+            # kernel of the machine can exceed the tolerance (case 197 on AVX2: 1.55e-10 in double, 8.15e-11 in
+            # 40 digits, as the solver's long-double figure): the exact residual decides
+            res = _exact_residual(A, B, Q, R, P)
         worst_res = max(worst_res, res)
         assert res <= TOL, (case, res)
         assert ws.residual <= TOL  # C-side value; agrees with numpy to rounding level

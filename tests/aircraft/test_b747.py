@@ -233,3 +233,37 @@ def test_engine_geometry_and_thrust_lapse(b747):
     assert T6[0] / T0[0] == pytest.approx((0.66011 / 1.225) ** 0.75, rel=1e-3)  # ISA rho(6000 m) = 0.66011
     ys = [p[1] for p in b747.engine_pos]
     assert ys == sorted(ys) and ys[0] == pytest.approx(-ys[3])
+
+
+_DERIVED = """
+import json
+from ftgc_codegen.models.b747.aircraft import make_aircraft
+ac = make_aircraft()
+print(json.dumps({"fc": ac.fc_derivatives, "cfg": ac.config_derivatives}, sort_keys=True))
+"""
+
+
+def test_derived_derivatives_do_not_depend_on_the_blas_kernel():
+    """OpenBLAS chooses its kernels by CPU; the derivatives that go into the committed generated C must come out the
+    same under every one (they did not: 63 differed in the last bit between the SSE3 and AVX2 kernels), or
+    `build --check` fails on another machine. Two kernels every x86-64 CPU can run, in fresh processes."""
+    import os
+    import platform
+    import subprocess
+    import sys
+
+    if platform.machine() not in ("x86_64", "AMD64"):
+        pytest.skip("OPENBLAS_CORETYPE names x86-64 kernels")
+    try:
+        cfg = json.dumps(np.show_config(mode="dicts"), default=str)
+    except TypeError:  # NumPy < 1.25 has no mode="dicts"
+        cfg = ""
+    if "openblas" not in cfg.lower():
+        pytest.skip("NumPy is not built on OpenBLAS")
+    out = []
+    for core in ("Prescott", "Haswell"):
+        env = {**os.environ, "OPENBLAS_CORETYPE": core, "OPENBLAS_VERBOSE": "0"}
+        r = subprocess.run([sys.executable, "-c", _DERIVED], env=env, capture_output=True, text=True, check=True)
+        out.append(json.loads(r.stdout))
+    assert out[0] == out[1]
+    assert len(out[0]["fc"]) == 8 and set(out[0]["cfg"]) == {"FC1", "FC2"}

@@ -29,7 +29,7 @@ extern "C" {
 #define B747_N_TEL 32
 #define B747_N_STAGES 4
 #define B747_N_TEL_LOOP 8
-#define B747_SOURCE_HASH "2466023d2a001feeab22694d735e8a08ce6249a1a6a3bb79a37df4100a70c940"
+#define B747_SOURCE_HASH "efbc7104353819e8b51cd63a3bd951d28862a6d5f498795360a2f438b105efb1"
 
 /* loop "speed": augmented state [int_Vt, Vt, throttle], inputs [throttle] */
 typedef struct {

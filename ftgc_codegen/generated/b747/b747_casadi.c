@@ -670,19 +670,19 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a14=(a14*a06);
   a14=sqrt(a14);
   a14=(a13/a14);
-  a06=4.4963944525599253e-01;
+  a06=4.4963944530000000e-01;
   a20=(a14<a06);
-  a21=1.4708987919040109e-01;
-  a22=-1.0223702177185544e-01;
+  a21=1.4708987919786376e-01;
+  a22=-1.0223702179999999e-01;
   a23=(a14-a06);
   a22=(a22*a23);
   a22=(a21+a22);
   a22=(a20?a22:0);
   a20=(!a20);
-  a23=4.9959012209835474e-01;
+  a23=4.9959012209999998e-01;
   a24=(a14<a23);
   a25=(a14-a06);
-  a26=4.9950676842362207e-02;
+  a26=4.9950676799999982e-02;
   a25=(a25/a26);
   a27=casadi_sq(a25);
   a27=(a25*a27);
@@ -693,7 +693,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a27=(a27-a29);
   a27=(a27+a01);
   a21=(a21*a27);
-  a27=-5.1068084358514999e-03;
+  a27=-5.1068084329263519e-03;
   a29=casadi_sq(a25);
   a29=(a25*a29);
   a30=casadi_sq(a25);
@@ -702,7 +702,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a29=(a29+a25);
   a27=(a27*a29);
   a21=(a21+a27);
-  a27=1.1938141361337917e-01;
+  a27=1.1938141378836209e-01;
   a29=-2.;
   a30=casadi_sq(a25);
   a30=(a25*a30);
@@ -712,7 +712,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a30=(a30+a31);
   a30=(a27*a30);
   a21=(a21+a30);
-  a30=-5.1454791478230720e-03;
+  a30=-5.1454791429949550e-03;
   a31=casadi_sq(a25);
   a31=(a25*a31);
   a25=casadi_sq(a25);
@@ -721,10 +721,10 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=(a21+a30);
   a21=(a24?a21:0);
   a24=(!a24);
-  a30=6.5016060378229312e-01;
+  a30=6.5016060375000007e-01;
   a31=(a14<a30);
   a25=(a14-a23);
-  a32=1.5057048168393838e-01;
+  a32=1.5057048165000009e-01;
   a25=(a25/a32);
   a33=casadi_sq(a25);
   a33=(a25*a33);
@@ -734,7 +734,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a33=(a33-a34);
   a33=(a33+a01);
   a27=(a27*a33);
-  a33=-1.5510445959069049e-02;
+  a33=-1.5510445954173344e-02;
   a34=casadi_sq(a25);
   a34=(a25*a34);
   a35=casadi_sq(a25);
@@ -743,7 +743,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a34=(a34+a25);
   a33=(a33*a34);
   a27=(a27+a33);
-  a33=2.0039383550944917e-01;
+  a33=2.0039383550103268e-01;
   a34=casadi_sq(a25);
   a34=(a25*a34);
   a34=(a29*a34);
@@ -752,7 +752,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a34=(a34+a35);
   a34=(a33*a34);
   a27=(a27+a34);
-  a34=2.9032644886972100e-02;
+  a34=2.9032644880245175e-02;
   a35=casadi_sq(a25);
   a35=(a25*a35);
   a25=casadi_sq(a25);
@@ -761,10 +761,10 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a27=(a27+a34);
   a27=(a31?a27:0);
   a31=(!a31);
-  a34=7.0035840554844320e-01;
+  a34=7.0035840549999995e-01;
   a35=(a14<a34);
   a25=(a14-a30);
-  a36=5.0197801766150074e-02;
+  a36=5.0197801749999882e-02;
   a25=(a25/a36);
   a37=casadi_sq(a25);
   a37=(a25*a37);
@@ -774,7 +774,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a37=(a37-a38);
   a37=(a37+a01);
   a33=(a33*a37);
-  a37=9.6790216547385649e-03;
+  a37=9.6790216515635057e-03;
   a38=casadi_sq(a25);
   a38=(a25*a38);
   a39=casadi_sq(a25);
@@ -783,7 +783,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a38=(a38+a25);
   a37=(a37*a38);
   a33=(a33+a37);
-  a37=2.0797748264559812e-01;
+  a37=2.0797748257999404e-01;
   a38=casadi_sq(a25);
   a38=(a25*a38);
   a38=(a29*a38);
@@ -792,7 +792,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a38=(a38+a39);
   a38=(a37*a38);
   a33=(a33+a38);
-  a38=1.4339008203435472e-02;
+  a38=1.4339008199039060e-02;
   a39=casadi_sq(a25);
   a39=(a25*a39);
   a25=casadi_sq(a25);
@@ -801,10 +801,10 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a33=(a33+a38);
   a33=(a35?a33:0);
   a35=(!a35);
-  a38=8.0001287223803907e-01;
+  a38=8.0001287224999995e-01;
   a39=(a14<a38);
   a25=(a14-a34);
-  a40=9.9654466689595878e-02;
+  a40=9.9654466750000004e-02;
   a25=(a25/a40);
   a41=casadi_sq(a25);
   a41=(a25*a41);
@@ -814,7 +814,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a41=(a41-a42);
   a41=(a41+a01);
   a37=(a37*a41);
-  a41=2.8466310577262864e-02;
+  a41=2.8466310594947891e-02;
   a42=casadi_sq(a25);
   a42=(a25*a42);
   a43=casadi_sq(a25);
@@ -823,7 +823,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a42=(a42+a25);
   a41=(a41*a42);
   a37=(a37+a41);
-  a41=2.7841614312872059e-01;
+  a41=2.7841614311138180e-01;
   a42=casadi_sq(a25);
   a42=(a25*a42);
   a42=(a29*a42);
@@ -832,7 +832,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a42=(a42+a43);
   a42=(a41*a42);
   a37=(a37+a42);
-  a42=1.3809630084298450e-02;
+  a42=1.3809630092017851e-02;
   a43=casadi_sq(a25);
   a43=(a25*a43);
   a25=casadi_sq(a25);
@@ -841,10 +841,10 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a37=(a37+a42);
   a37=(a39?a37:0);
   a39=(!a39);
-  a42=8.9972296641990257e-01;
+  a42=8.9972296640000005e-01;
   a43=(a14<a42);
   a25=(a14-a38);
-  a44=9.9710094181863496e-02;
+  a44=9.9710094150000095e-02;
   a25=(a25/a44);
   a45=casadi_sq(a25);
   a45=(a25*a45);
@@ -854,7 +854,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a45=(a45-a46);
   a45=(a45+a01);
   a41=(a41*a45);
-  a45=1.3817338670940389e-02;
+  a45=1.3817338665873442e-02;
   a46=casadi_sq(a25);
   a46=(a25*a46);
   a47=casadi_sq(a25);
@@ -863,7 +863,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a46=(a46+a25);
   a45=(a45*a46);
   a41=(a41+a45);
-  a45=2.8653609594503426e-01;
+  a45=2.8653609595550317e-01;
   a46=casadi_sq(a25);
   a46=(a25*a46);
   a46=(a29*a46);
@@ -872,7 +872,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a46=(a46+a47);
   a46=(a45*a46);
   a41=(a41+a46);
-  a46=-2.4384082790880314e-02;
+  a46=-2.4384082784682938e-02;
   a47=casadi_sq(a25);
   a47=(a25*a47);
   a25=casadi_sq(a25);
@@ -881,7 +881,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a41=(a41+a46);
   a41=(a43?a41:0);
   a43=(!a43);
-  a46=-2.4454979198400550e-01;
+  a46=-2.4454979199999999e-01;
   a47=(a14-a42);
   a46=(a46*a47);
   a45=(a45+a46);
@@ -900,7 +900,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a20=arg[2]? arg[2][11] : 0;
   a21=(a20<=a00);
   a21=(!a21);
-  a24=3.6126926861066549e-01;
+  a24=3.6126926876540610e-01;
   a27=(a20<a01);
   a31=1.6492096743477433e-01;
   a33=(a31*a20);
@@ -969,7 +969,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a37=(!a37);
   a45=(a20<a46);
   a45=(!a45);
-  a41=2.9226973981260068e-01;
+  a41=2.9226973944965995e-01;
   a25=(a20<a48);
   a47=3.9529510607015333e-01;
   a50=(a20-a46);
@@ -997,7 +997,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a41=(a24?a41:0);
   a22=(a22+a41);
   a41=(a14<a06);
-  a25=4.4031973828134783e+00;
+  a25=4.4031973830985383e+00;
   a47=(a41?a25:0);
   a41=(!a41);
   a49=(a14<a23);
@@ -1011,7 +1011,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a52=(a52-a54);
   a52=(a52+a01);
   a25=(a25*a52);
-  a52=4.7029078362520824e+00;
+  a52=4.7029078365865109e+00;
   a54=casadi_sq(a53);
   a54=(a53*a54);
   a54=(a29*a54);
@@ -1033,7 +1033,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a55=(a55-a56);
   a55=(a55+a01);
   a52=(a52*a55);
-  a55=4.2499592955340377e+00;
+  a55=4.2499592954080363e+00;
   a56=casadi_sq(a53);
   a56=(a53*a56);
   a56=(a29*a56);
@@ -1055,7 +1055,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a57=(a57-a58);
   a57=(a57+a01);
   a55=(a55*a57);
-  a57=5.1362522066823653e+00;
+  a57=5.1362522070828369e+00;
   a58=casadi_sq(a53);
   a58=(a53*a58);
   a58=(a29*a58);
@@ -1077,7 +1077,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a59=(a59-a60);
   a59=(a59+a01);
   a57=(a57*a59);
-  a59=4.5963070236937043e+00;
+  a59=4.5963070237353874e+00;
   a60=casadi_sq(a53);
   a60=(a53*a60);
   a60=(a29*a60);
@@ -1099,7 +1099,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a61=(a61-a62);
   a61=(a61+a01);
   a59=(a59*a61);
-  a61=5.6109538157416390e+00;
+  a61=5.6109538159038062e+00;
   a62=casadi_sq(a53);
   a62=(a53*a62);
   a62=(a29*a62);
@@ -1122,11 +1122,11 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a25=(a25+a49);
   a41=(a41?a25:0);
   a47=(a47+a41);
-  a41=1.5488755763973208e+00;
+  a41=1.5488755765498743e+00;
   a41=(a41*a33);
   a41=(a21?a41:0);
   a47=(a47+a41);
-  a41=4.4300553539190890e-01;
+  a41=4.4300553499319406e-01;
   a41=(a41*a50);
   a41=(a45?a41:0);
   a41=(a37?a41:0);
@@ -1361,7 +1361,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a47=(a47*a52);
   a22=(a22+a47);
   a47=(a14<a06);
-  a52=-1.9789021131173890e+00;
+  a52=-1.9789021130000000e+00;
   a25=(a47?a52:0);
   a47=(!a47);
   a54=(a14<a23);
@@ -1375,7 +1375,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a49=(a49-a58);
   a49=(a49+a01);
   a52=(a52*a49);
-  a49=-1.3442601812981088e+00;
+  a49=-1.3442601810000001e+00;
   a58=casadi_sq(a56);
   a58=(a56*a58);
   a58=(a29*a58);
@@ -1397,7 +1397,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a60=(a60-a55);
   a60=(a60+a01);
   a49=(a49*a60);
-  a60=-2.0380134681371822e+00;
+  a60=-2.0380134679999999e+00;
   a55=casadi_sq(a56);
   a55=(a56*a55);
   a55=(a29*a55);
@@ -1419,7 +1419,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a62=(a62-a57);
   a62=(a62+a01);
   a60=(a60*a62);
-  a62=-5.4601525904132342e-01;
+  a62=-5.4601525900000003e-01;
   a57=casadi_sq(a56);
   a57=(a56*a57);
   a57=(a29*a57);
@@ -1441,7 +1441,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a59=(a59-a43);
   a59=(a59+a01);
   a62=(a62*a59);
-  a59=1.0463070026808907e-02;
+  a59=1.0463069800000002e-02;
   a43=casadi_sq(a56);
   a43=(a56*a43);
   a43=(a29*a43);
@@ -1463,7 +1463,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a61=(a61-a63);
   a61=(a61+a01);
   a59=(a59*a61);
-  a61=1.4119090305493380e+00;
+  a61=1.4119090310000000e+00;
   a63=casadi_sq(a56);
   a63=(a56*a63);
   a63=(a29*a63);
@@ -1486,11 +1486,11 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a52=(a52+a54);
   a47=(a47?a52:0);
   a25=(a25+a47);
-  a47=7.3460175729011135e-01;
+  a47=7.3460175699999986e-01;
   a47=(a47*a33);
   a47=(a21?a47:0);
   a25=(a25+a47);
-  a47=2.9472773448599909e-01;
+  a47=2.9472773470000013e-01;
   a47=(a47*a50);
   a47=(a45?a47:0);
   a47=(a37?a47:0);
@@ -1506,7 +1506,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a25=(a25*a47);
   a25=(a22+a25);
   a47=(a14<a06);
-  a52=2.6225731027996213e-01;
+  a52=2.6225731029999999e-01;
   a54=(a47?a52:0);
   a47=(!a47);
   a49=(a14<a23);
@@ -1520,7 +1520,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a60=(a60-a55);
   a60=(a60+a01);
   a52=(a52*a60);
-  a60=3.6039387832072123e-01;
+  a60=3.6039387830000003e-01;
   a55=casadi_sq(a58);
   a55=(a58*a55);
   a55=(a29*a55);
@@ -1542,7 +1542,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a62=(a62-a57);
   a62=(a62+a01);
   a60=(a60*a62);
-  a62=2.5829108082022373e-01;
+  a62=2.5829108080000002e-01;
   a57=casadi_sq(a58);
   a57=(a58*a57);
   a57=(a29*a57);
@@ -1564,7 +1564,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a59=(a59-a43);
   a59=(a59+a01);
   a62=(a62*a59);
-  a59=4.0723452783685082e-01;
+  a59=4.0723452780000002e-01;
   a43=casadi_sq(a58);
   a43=(a58*a43);
   a43=(a29*a43);
@@ -1586,7 +1586,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a61=(a61-a63);
   a61=(a61+a01);
   a59=(a59*a61);
-  a61=3.1915449059851214e-01;
+  a61=3.1915449060000001e-01;
   a63=casadi_sq(a58);
   a63=(a58*a63);
   a63=(a29*a63);
@@ -1608,7 +1608,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a56=(a56-a39);
   a56=(a56+a01);
   a61=(a61*a56);
-  a56=3.0176399683586097e-01;
+  a56=3.0176399679999999e-01;
   a39=casadi_sq(a58);
   a39=(a58*a39);
   a39=(a29*a39);
@@ -1631,11 +1631,11 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a52=(a52+a49);
   a47=(a47?a52:0);
   a54=(a54+a47);
-  a47=7.7079453208228510e-02;
+  a47=7.7079453200000037e-02;
   a47=(a47*a33);
   a47=(a21?a47:0);
   a54=(a54+a47);
-  a47=1.7112998702809079e-02;
+  a47=1.7112998699999993e-02;
   a47=(a47*a50);
   a47=(a45?a47:0);
   a47=(a37?a47:0);
@@ -1659,8 +1659,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a54=sin(a41);
   a03=(a25*a54);
   a52=(a14<a06);
-  a49=1.4866758422281133e-02;
-  a60=4.0689924125929811e-03;
+  a49=1.4866758428503919e-02;
+  a60=4.0689923901600176e-03;
   a55=(a14-a06);
   a60=(a60*a55);
   a60=(a49+a60);
@@ -1677,7 +1677,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a57=(a57-a59);
   a57=(a57+a01);
   a49=(a49*a57);
-  a57=2.0324892507545575e-04;
+  a57=2.0324892378254246e-04;
   a59=casadi_sq(a62);
   a59=(a62*a59);
   a43=casadi_sq(a62);
@@ -1686,7 +1686,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a59=(a59+a62);
   a57=(a57*a59);
   a49=(a49+a57);
-  a57=1.2725403308671654e-02;
+  a57=1.2725403311657679e-02;
   a59=casadi_sq(a62);
   a59=(a62*a59);
   a59=(a29*a59);
@@ -1695,7 +1695,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a59=(a59+a43);
   a59=(a57*a59);
   a49=(a49+a59);
-  a59=4.1499791697788453e-04;
+  a59=4.1499791652874852e-04;
   a43=casadi_sq(a62);
   a43=(a62*a43);
   a62=casadi_sq(a62);
@@ -1715,7 +1715,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a62=(a62-a61);
   a62=(a62+a01);
   a57=(a57*a62);
-  a62=1.2509627538059224e-03;
+  a62=1.2509627532310077e-03;
   a61=casadi_sq(a43);
   a61=(a43*a61);
   a63=casadi_sq(a43);
@@ -1724,7 +1724,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a61=(a61+a43);
   a62=(a62*a61);
   a57=(a57+a62);
-  a62=1.5897847068777626e-02;
+  a62=1.5897847067880465e-02;
   a61=casadi_sq(a43);
   a61=(a43*a61);
   a61=(a29*a61);
@@ -1733,7 +1733,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a61=(a61+a63);
   a61=(a62*a61);
   a57=(a57+a61);
-  a61=-6.8680715582333156e-04;
+  a61=-6.8680715447507748e-04;
   a63=casadi_sq(a43);
   a63=(a43*a63);
   a43=casadi_sq(a43);
@@ -1753,7 +1753,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a43=(a43-a56);
   a43=(a43+a01);
   a62=(a62*a43);
-  a43=-2.2897057294378424e-04;
+  a43=-2.2897057247224037e-04;
   a56=casadi_sq(a63);
   a56=(a63*a56);
   a39=casadi_sq(a63);
@@ -1762,7 +1762,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a56=(a56+a63);
   a43=(a43*a56);
   a62=(a62+a43);
-  a43=-3.8902451937951443e-02;
+  a43=-3.8902451941110056e-02;
   a56=casadi_sq(a63);
   a56=(a63*a56);
   a56=(a29*a56);
@@ -1771,7 +1771,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a56=(a56+a39);
   a56=(a43*a56);
   a62=(a62+a56);
-  a56=7.4391736746848031e-04;
+  a56=7.4391736507054159e-04;
   a39=casadi_sq(a63);
   a39=(a63*a39);
   a63=casadi_sq(a63);
@@ -1791,7 +1791,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a63=(a63-a58);
   a63=(a63+a01);
   a43=(a43*a63);
-  a63=1.4768512944363797e-03;
+  a63=1.4768512910462274e-03;
   a58=casadi_sq(a39);
   a58=(a39*a58);
   a51=casadi_sq(a39);
@@ -1800,7 +1800,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a58=(a58+a39);
   a63=(a63*a58);
   a43=(a43+a63);
-  a63=1.4779817200215067e-02;
+  a63=1.4779817199106229e-02;
   a58=casadi_sq(a39);
   a58=(a39*a58);
   a58=(a29*a58);
@@ -1809,7 +1809,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a58=(a58+a51);
   a58=(a63*a58);
   a43=(a43+a58);
-  a58=2.2788352520443922e-03;
+  a58=2.2788352552357556e-03;
   a51=casadi_sq(a39);
   a51=(a39*a51);
   a39=casadi_sq(a39);
@@ -1829,7 +1829,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a39=(a39-a46);
   a39=(a39+a01);
   a63=(a63*a39);
-  a39=2.2801073063192612e-03;
+  a39=2.2801073074017191e-03;
   a46=casadi_sq(a51);
   a46=(a51*a46);
   a20=casadi_sq(a51);
@@ -1838,7 +1838,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a46=(a46+a51);
   a39=(a39*a46);
   a63=(a63+a39);
-  a39=3.0207162821853095e-03;
+  a39=3.0207162844106232e-03;
   a46=casadi_sq(a51);
   a46=(a51*a46);
   a46=(a29*a46);
@@ -1847,7 +1847,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a46=(a46+a20);
   a46=(a39*a46);
   a63=(a63+a46);
-  a46=3.0297669893558508e-02;
+  a46=3.0297669878723454e-02;
   a20=casadi_sq(a51);
   a20=(a51*a20);
   a51=casadi_sq(a51);
@@ -1856,7 +1856,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a63=(a63+a46);
   a63=(a58?a63:0);
   a58=(!a58);
-  a46=3.0385759979624433e-01;
+  a46=3.0385759974456333e-01;
   a20=(a14-a42);
   a46=(a46*a20);
   a39=(a39+a46);
@@ -1872,11 +1872,11 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a49=(a49+a55);
   a52=(a52?a49:0);
   a60=(a60+a52);
-  a52=4.3739135492719267e-03;
+  a52=4.3739135316606358e-03;
   a52=(a52*a33);
   a52=(a21?a52:0);
   a60=(a60+a52);
-  a52=5.7813199120108481e-02;
+  a52=5.7813199163162618e-02;
   a52=(a52*a50);
   a52=(a45?a52:0);
   a52=(a37?a52:0);
@@ -1885,7 +1885,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a52=(a24?a52:0);
   a60=(a60+a52);
   a52=(a14<a06);
-  a49=5.1651226875326077e-02;
+  a49=5.1651226856666801e-02;
   a55=(a52?a49:0);
   a52=(!a52);
   a57=(a14<a23);
@@ -1899,7 +1899,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a62=(a62-a61);
   a62=(a62+a01);
   a49=(a49*a62);
-  a62=5.9610913630878185e-02;
+  a62=5.9610913618000694e-02;
   a61=casadi_sq(a59);
   a61=(a59*a61);
   a61=(a29*a61);
@@ -1921,7 +1921,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a43=(a43-a56);
   a43=(a43+a01);
   a62=(a62*a43);
-  a43=4.0355251921984067e-02;
+  a43=4.0355251921636297e-02;
   a56=casadi_sq(a59);
   a56=(a59*a56);
   a56=(a29*a56);
@@ -1943,7 +1943,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a63=(a63-a58);
   a63=(a63+a01);
   a43=(a43*a63);
-  a63=1.1968560568424047e-01;
+  a63=1.1968560568169205e-01;
   a58=casadi_sq(a59);
   a58=(a59*a58);
   a58=(a29*a58);
@@ -1965,7 +1965,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a39=(a39-a46);
   a39=(a39+a01);
   a63=(a63*a39);
-  a39=5.4066619905564946e-02;
+  a39=5.4066619910165842e-02;
   a46=casadi_sq(a59);
   a46=(a59*a46);
   a46=(a29*a46);
@@ -1987,7 +1987,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a20=(a20-a51);
   a20=(a20+a01);
   a39=(a39*a20);
-  a20=8.9125330061538721e-02;
+  a20=8.9125330047541806e-02;
   a51=casadi_sq(a59);
   a51=(a59*a51);
   a51=(a29*a51);
@@ -2010,11 +2010,11 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a49=(a49+a57);
   a52=(a52?a49:0);
   a55=(a55+a52);
-  a52=6.2808240713557728e-05;
+  a52=6.2808245079024050e-05;
   a52=(a52*a33);
   a52=(a21?a52:0);
   a55=(a55+a52);
-  a52=4.1995142761235074e-03;
+  a52=4.1995143015092218e-03;
   a52=(a52*a50);
   a52=(a45?a52:0);
   a52=(a37?a52:0);
@@ -2069,7 +2069,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a20=cos(a52);
   a39=(a39*a20);
   a51=(a14<a06);
-  a59=-8.6130105287360614e-01;
+  a59=-8.6130105290000003e-01;
   a35=(a51?a59:0);
   a51=(!a51);
   a48=(a14<a23);
@@ -2083,7 +2083,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a53=(a53-a65);
   a53=(a53+a01);
   a59=(a59*a53);
-  a53=-9.0202789831950869e-01;
+  a53=-9.0202789829999996e-01;
   a65=casadi_sq(a64);
   a65=(a64*a65);
   a65=(a29*a65);
@@ -2105,7 +2105,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a66=(a66-a67);
   a66=(a66+a01);
   a53=(a53*a66);
-  a66=-8.5089730514040696e-01;
+  a66=-8.5089730514999995e-01;
   a67=casadi_sq(a64);
   a67=(a64*a67);
   a67=(a29*a67);
@@ -2127,7 +2127,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a68=(a68-a69);
   a68=(a68+a01);
   a66=(a66*a68);
-  a68=-8.8547617808214751e-01;
+  a68=-8.8547617810000001e-01;
   a69=casadi_sq(a64);
   a69=(a64*a69);
   a69=(a29*a69);
@@ -2149,7 +2149,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a70=(a70-a71);
   a70=(a70+a01);
   a68=(a68*a70);
-  a70=-8.5327670581917914e-01;
+  a70=-8.5327670579999992e-01;
   a71=casadi_sq(a64);
   a71=(a64*a71);
   a71=(a29*a71);
@@ -2171,7 +2171,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a72=(a72-a73);
   a72=(a72+a01);
   a70=(a70*a72);
-  a72=-8.5586622535982959e-01;
+  a72=-8.5586622540000001e-01;
   a73=casadi_sq(a64);
   a73=(a64*a73);
   a73=(a29*a73);
@@ -2194,11 +2194,11 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a59=(a59+a48);
   a51=(a51?a59:0);
   a35=(a35+a51);
-  a51=-1.0344056029938531e-01;
+  a51=-1.0344056029999993e-01;
   a51=(a51*a33);
   a51=(a21?a51:0);
   a35=(a35+a51);
-  a51=-1.1703474658688362e-01;
+  a51=-1.1703474680000014e-01;
   a51=(a51*a50);
   a51=(a45?a51:0);
   a51=(a37?a51:0);
@@ -2208,7 +2208,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a35=(a35+a51);
   a35=(a35*a52);
   a51=(a14<a06);
-  a59=1.3628497496599212e-01;
+  a59=1.3628497500000000e-01;
   a48=(a51?a59:0);
   a51=(!a51);
   a53=(a14<a23);
@@ -2222,7 +2222,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a26=(a26-a65);
   a26=(a26+a01);
   a59=(a59*a26);
-  a26=1.4368499794404982e-01;
+  a26=1.4368499790000000e-01;
   a65=casadi_sq(a06);
   a65=(a06*a65);
   a65=(a29*a65);
@@ -2244,7 +2244,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a32=(a32-a06);
   a32=(a32+a01);
   a26=(a26*a32);
-  a32=1.0425806885050624e-01;
+  a32=1.0425806885000000e-01;
   a06=casadi_sq(a23);
   a06=(a23*a06);
   a06=(a29*a06);
@@ -2266,7 +2266,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a36=(a36-a23);
   a36=(a36+a01);
   a32=(a32*a36);
-  a36=1.4092875029327606e-01;
+  a36=1.4092875029999999e-01;
   a23=casadi_sq(a30);
   a23=(a30*a23);
   a23=(a29*a23);
@@ -2288,7 +2288,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a40=(a40-a30);
   a40=(a40+a01);
   a36=(a36*a40);
-  a40=1.0035229724307014e-01;
+  a40=1.0035229723500000e-01;
   a30=casadi_sq(a34);
   a30=(a34*a30);
   a30=(a29*a30);
@@ -2310,7 +2310,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a44=(a44-a38);
   a44=(a44+a01);
   a40=(a40*a44);
-  a44=6.5510075716254348e-02;
+  a44=6.5510075720000005e-02;
   a38=casadi_sq(a14);
   a38=(a14*a38);
   a29=(a29*a38);
@@ -2333,11 +2333,11 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a59=(a59+a53);
   a51=(a51?a59:0);
   a48=(a48+a51);
-  a51=3.9297998631492331e-02;
+  a51=3.9297998599999995e-02;
   a51=(a51*a33);
   a21=(a21?a51:0);
   a48=(a48+a21);
-  a21=4.0248496259977506e-03;
+  a21=4.0248495999999911e-03;
   a21=(a21*a50);
   a45=(a45?a21:0);
   a37=(a37?a45:0);
@@ -3199,19 +3199,19 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a018=(a018*a019);
   a018=sqrt(a018);
   a018=(a017/a018);
-  a019=4.4963944525599253e-01;
+  a019=4.4963944530000000e-01;
   a015=(a018<a019);
-  a026=1.4866758422281133e-02;
-  a020=4.0689924125929811e-03;
+  a026=1.4866758428503919e-02;
+  a020=4.0689923901600176e-03;
   a012=(a018-a019);
   a020=(a020*a012);
   a020=(a026+a020);
   a020=(a015?a020:0);
   a015=(!a015);
-  a012=4.9959012209835474e-01;
+  a012=4.9959012209999998e-01;
   a016=(a018<a012);
   a029=(a018-a019);
-  a014=4.9950676842362207e-02;
+  a014=4.9950676799999982e-02;
   a029=(a029/a014);
   a028=casadi_sq(a029);
   a028=(a029*a028);
@@ -3222,7 +3222,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a028=(a028-a025);
   a028=(a028+a001);
   a026=(a026*a028);
-  a028=2.0324892507545575e-04;
+  a028=2.0324892378254246e-04;
   a025=casadi_sq(a029);
   a025=(a029*a025);
   a027=casadi_sq(a029);
@@ -3231,7 +3231,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a025=(a025+a029);
   a028=(a028*a025);
   a026=(a026+a028);
-  a028=1.2725403308671654e-02;
+  a028=1.2725403311657679e-02;
   a025=-2.;
   a027=casadi_sq(a029);
   a027=(a029*a027);
@@ -3241,7 +3241,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a027=(a027+a030);
   a027=(a028*a027);
   a026=(a026+a027);
-  a027=4.1499791697788453e-04;
+  a027=4.1499791652874852e-04;
   a030=casadi_sq(a029);
   a030=(a029*a030);
   a029=casadi_sq(a029);
@@ -3250,10 +3250,10 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a026=(a026+a027);
   a026=(a016?a026:0);
   a016=(!a016);
-  a027=6.5016060378229312e-01;
+  a027=6.5016060375000007e-01;
   a030=(a018<a027);
   a029=(a018-a012);
-  a023=1.5057048168393838e-01;
+  a023=1.5057048165000009e-01;
   a029=(a029/a023);
   a031=casadi_sq(a029);
   a031=(a029*a031);
@@ -3263,7 +3263,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a031=(a031-a032);
   a031=(a031+a001);
   a028=(a028*a031);
-  a031=1.2509627538059224e-03;
+  a031=1.2509627532310077e-03;
   a032=casadi_sq(a029);
   a032=(a029*a032);
   a033=casadi_sq(a029);
@@ -3272,7 +3272,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a032=(a032+a029);
   a031=(a031*a032);
   a028=(a028+a031);
-  a031=1.5897847068777626e-02;
+  a031=1.5897847067880465e-02;
   a032=casadi_sq(a029);
   a032=(a029*a032);
   a032=(a025*a032);
@@ -3281,7 +3281,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a032=(a032+a033);
   a032=(a031*a032);
   a028=(a028+a032);
-  a032=-6.8680715582333156e-04;
+  a032=-6.8680715447507748e-04;
   a033=casadi_sq(a029);
   a033=(a029*a033);
   a029=casadi_sq(a029);
@@ -3290,10 +3290,10 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a028=(a028+a032);
   a028=(a030?a028:0);
   a030=(!a030);
-  a032=7.0035840554844320e-01;
+  a032=7.0035840549999995e-01;
   a033=(a018<a032);
   a029=(a018-a027);
-  a034=5.0197801766150074e-02;
+  a034=5.0197801749999882e-02;
   a029=(a029/a034);
   a035=casadi_sq(a029);
   a035=(a029*a035);
@@ -3303,7 +3303,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a035=(a035-a036);
   a035=(a035+a001);
   a031=(a031*a035);
-  a035=-2.2897057294378424e-04;
+  a035=-2.2897057247224037e-04;
   a036=casadi_sq(a029);
   a036=(a029*a036);
   a037=casadi_sq(a029);
@@ -3312,7 +3312,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a036=(a036+a029);
   a035=(a035*a036);
   a031=(a031+a035);
-  a035=-3.8902451937951443e-02;
+  a035=-3.8902451941110056e-02;
   a036=casadi_sq(a029);
   a036=(a029*a036);
   a036=(a025*a036);
@@ -3321,7 +3321,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a036=(a036+a037);
   a036=(a035*a036);
   a031=(a031+a036);
-  a036=7.4391736746848031e-04;
+  a036=7.4391736507054159e-04;
   a037=casadi_sq(a029);
   a037=(a029*a037);
   a029=casadi_sq(a029);
@@ -3330,10 +3330,10 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a031=(a031+a036);
   a031=(a033?a031:0);
   a033=(!a033);
-  a036=8.0001287223803907e-01;
+  a036=8.0001287224999995e-01;
   a037=(a018<a036);
   a029=(a018-a032);
-  a038=9.9654466689595878e-02;
+  a038=9.9654466750000004e-02;
   a029=(a029/a038);
   a039=casadi_sq(a029);
   a039=(a029*a039);
@@ -3343,7 +3343,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a039=(a039-a040);
   a039=(a039+a001);
   a035=(a035*a039);
-  a039=1.4768512944363797e-03;
+  a039=1.4768512910462274e-03;
   a040=casadi_sq(a029);
   a040=(a029*a040);
   a041=casadi_sq(a029);
@@ -3352,7 +3352,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a040=(a040+a029);
   a039=(a039*a040);
   a035=(a035+a039);
-  a039=1.4779817200215067e-02;
+  a039=1.4779817199106229e-02;
   a040=casadi_sq(a029);
   a040=(a029*a040);
   a040=(a025*a040);
@@ -3361,7 +3361,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a040=(a040+a041);
   a040=(a039*a040);
   a035=(a035+a040);
-  a040=2.2788352520443922e-03;
+  a040=2.2788352552357556e-03;
   a041=casadi_sq(a029);
   a041=(a029*a041);
   a029=casadi_sq(a029);
@@ -3370,10 +3370,10 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a035=(a035+a040);
   a035=(a037?a035:0);
   a037=(!a037);
-  a040=8.9972296641990257e-01;
+  a040=8.9972296640000005e-01;
   a041=(a018<a040);
   a029=(a018-a036);
-  a042=9.9710094181863496e-02;
+  a042=9.9710094150000095e-02;
   a029=(a029/a042);
   a043=casadi_sq(a029);
   a043=(a029*a043);
@@ -3383,7 +3383,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a043=(a043-a044);
   a043=(a043+a001);
   a039=(a039*a043);
-  a043=2.2801073063192612e-03;
+  a043=2.2801073074017191e-03;
   a044=casadi_sq(a029);
   a044=(a029*a044);
   a045=casadi_sq(a029);
@@ -3392,7 +3392,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a044=(a044+a029);
   a043=(a043*a044);
   a039=(a039+a043);
-  a043=3.0207162821853095e-03;
+  a043=3.0207162844106232e-03;
   a044=casadi_sq(a029);
   a044=(a029*a044);
   a044=(a025*a044);
@@ -3401,7 +3401,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a044=(a044+a045);
   a044=(a043*a044);
   a039=(a039+a044);
-  a044=3.0297669893558508e-02;
+  a044=3.0297669878723454e-02;
   a045=casadi_sq(a029);
   a045=(a029*a045);
   a029=casadi_sq(a029);
@@ -3410,7 +3410,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a039=(a039+a044);
   a039=(a041?a039:0);
   a041=(!a041);
-  a044=3.0385759979624433e-01;
+  a044=3.0385759974456333e-01;
   a045=(a018-a040);
   a044=(a044*a045);
   a043=(a043+a044);
@@ -3429,7 +3429,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a015=arg[2]? arg[2][10] : 0;
   a026=(a015<=a000);
   a026=(!a026);
-  a016=4.3739135492719267e-03;
+  a016=4.3739135316606358e-03;
   a028=(a015<a001);
   a030=1.6492096743477433e-01;
   a031=(a030*a015);
@@ -3498,7 +3498,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a035=(!a035);
   a043=(a015<a044);
   a043=(!a043);
-  a039=5.7813199120108481e-02;
+  a039=5.7813199163162618e-02;
   a029=(a015<a046);
   a045=3.9529510607015333e-01;
   a048=(a015-a044);
@@ -3526,7 +3526,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a039=(a016?a039:0);
   a020=(a020+a039);
   a039=(a018<a019);
-  a029=5.1651226875326077e-02;
+  a029=5.1651226856666801e-02;
   a045=(a039?a029:0);
   a039=(!a039);
   a047=(a018<a012);
@@ -3540,7 +3540,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a050=(a050-a052);
   a050=(a050+a001);
   a029=(a029*a050);
-  a050=5.9610913630878185e-02;
+  a050=5.9610913618000694e-02;
   a052=casadi_sq(a051);
   a052=(a051*a052);
   a052=(a025*a052);
@@ -3562,7 +3562,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a053=(a053-a054);
   a053=(a053+a001);
   a050=(a050*a053);
-  a053=4.0355251921984067e-02;
+  a053=4.0355251921636297e-02;
   a054=casadi_sq(a051);
   a054=(a051*a054);
   a054=(a025*a054);
@@ -3584,7 +3584,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a055=(a055-a056);
   a055=(a055+a001);
   a053=(a053*a055);
-  a055=1.1968560568424047e-01;
+  a055=1.1968560568169205e-01;
   a056=casadi_sq(a051);
   a056=(a051*a056);
   a056=(a025*a056);
@@ -3606,7 +3606,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a057=(a057-a058);
   a057=(a057+a001);
   a055=(a055*a057);
-  a057=5.4066619905564946e-02;
+  a057=5.4066619910165842e-02;
   a058=casadi_sq(a051);
   a058=(a051*a058);
   a058=(a025*a058);
@@ -3628,7 +3628,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a059=(a059-a060);
   a059=(a059+a001);
   a057=(a057*a059);
-  a059=8.9125330061538721e-02;
+  a059=8.9125330047541806e-02;
   a060=casadi_sq(a051);
   a060=(a051*a060);
   a060=(a025*a060);
@@ -3651,11 +3651,11 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a029=(a029+a047);
   a039=(a039?a029:0);
   a045=(a045+a039);
-  a039=6.2808240713557728e-05;
+  a039=6.2808245079024050e-05;
   a039=(a039*a031);
   a039=(a026?a039:0);
   a045=(a045+a039);
-  a039=4.1995142761235074e-03;
+  a039=4.1995143015092218e-03;
   a039=(a039*a048);
   a039=(a043?a039:0);
   a039=(a035?a039:0);
@@ -3664,8 +3664,8 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a039=(a016?a039:0);
   a045=(a045+a039);
   a039=(a018<a019);
-  a029=1.4708987919040109e-01;
-  a047=-1.0223702177185544e-01;
+  a029=1.4708987919786376e-01;
+  a047=-1.0223702179999999e-01;
   a050=(a018-a019);
   a047=(a047*a050);
   a047=(a029+a047);
@@ -3682,7 +3682,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a053=(a053-a054);
   a053=(a053+a001);
   a029=(a029*a053);
-  a053=-5.1068084358514999e-03;
+  a053=-5.1068084329263519e-03;
   a054=casadi_sq(a052);
   a054=(a052*a054);
   a055=casadi_sq(a052);
@@ -3691,7 +3691,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a054=(a054+a052);
   a053=(a053*a054);
   a029=(a029+a053);
-  a053=1.1938141361337917e-01;
+  a053=1.1938141378836209e-01;
   a054=casadi_sq(a052);
   a054=(a052*a054);
   a054=(a025*a054);
@@ -3700,7 +3700,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a054=(a054+a055);
   a054=(a053*a054);
   a029=(a029+a054);
-  a054=-5.1454791478230720e-03;
+  a054=-5.1454791429949550e-03;
   a055=casadi_sq(a052);
   a055=(a052*a055);
   a052=casadi_sq(a052);
@@ -3720,7 +3720,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a052=(a052-a056);
   a052=(a052+a001);
   a053=(a053*a052);
-  a052=-1.5510445959069049e-02;
+  a052=-1.5510445954173344e-02;
   a056=casadi_sq(a055);
   a056=(a055*a056);
   a057=casadi_sq(a055);
@@ -3729,7 +3729,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a056=(a056+a055);
   a052=(a052*a056);
   a053=(a053+a052);
-  a052=2.0039383550944917e-01;
+  a052=2.0039383550103268e-01;
   a056=casadi_sq(a055);
   a056=(a055*a056);
   a056=(a025*a056);
@@ -3738,7 +3738,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a056=(a056+a057);
   a056=(a052*a056);
   a053=(a053+a056);
-  a056=2.9032644886972100e-02;
+  a056=2.9032644880245175e-02;
   a057=casadi_sq(a055);
   a057=(a055*a057);
   a055=casadi_sq(a055);
@@ -3758,7 +3758,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a055=(a055-a058);
   a055=(a055+a001);
   a052=(a052*a055);
-  a055=9.6790216547385649e-03;
+  a055=9.6790216515635057e-03;
   a058=casadi_sq(a057);
   a058=(a057*a058);
   a059=casadi_sq(a057);
@@ -3767,7 +3767,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a058=(a058+a057);
   a055=(a055*a058);
   a052=(a052+a055);
-  a055=2.0797748264559812e-01;
+  a055=2.0797748257999404e-01;
   a058=casadi_sq(a057);
   a058=(a057*a058);
   a058=(a025*a058);
@@ -3776,7 +3776,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a058=(a058+a059);
   a058=(a055*a058);
   a052=(a052+a058);
-  a058=1.4339008203435472e-02;
+  a058=1.4339008199039060e-02;
   a059=casadi_sq(a057);
   a059=(a057*a059);
   a057=casadi_sq(a057);
@@ -3796,7 +3796,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a057=(a057-a060);
   a057=(a057+a001);
   a055=(a055*a057);
-  a057=2.8466310577262864e-02;
+  a057=2.8466310594947891e-02;
   a060=casadi_sq(a059);
   a060=(a059*a060);
   a051=casadi_sq(a059);
@@ -3805,7 +3805,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a060=(a060+a059);
   a057=(a057*a060);
   a055=(a055+a057);
-  a057=2.7841614312872059e-01;
+  a057=2.7841614311138180e-01;
   a060=casadi_sq(a059);
   a060=(a059*a060);
   a060=(a025*a060);
@@ -3814,7 +3814,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a060=(a060+a051);
   a060=(a057*a060);
   a055=(a055+a060);
-  a060=1.3809630084298450e-02;
+  a060=1.3809630092017851e-02;
   a051=casadi_sq(a059);
   a051=(a059*a051);
   a059=casadi_sq(a059);
@@ -3834,7 +3834,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a059=(a059-a061);
   a059=(a059+a001);
   a057=(a057*a059);
-  a059=1.3817338670940389e-02;
+  a059=1.3817338665873442e-02;
   a061=casadi_sq(a051);
   a061=(a051*a061);
   a062=casadi_sq(a051);
@@ -3843,7 +3843,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a061=(a061+a051);
   a059=(a059*a061);
   a057=(a057+a059);
-  a059=2.8653609594503426e-01;
+  a059=2.8653609595550317e-01;
   a061=casadi_sq(a051);
   a061=(a051*a061);
   a061=(a025*a061);
@@ -3852,7 +3852,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a061=(a061+a062);
   a061=(a059*a061);
   a057=(a057+a061);
-  a061=-2.4384082790880314e-02;
+  a061=-2.4384082784682938e-02;
   a062=casadi_sq(a051);
   a062=(a051*a062);
   a051=casadi_sq(a051);
@@ -3861,7 +3861,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a057=(a057+a061);
   a057=(a060?a057:0);
   a060=(!a060);
-  a061=-2.4454979198400550e-01;
+  a061=-2.4454979199999999e-01;
   a062=(a018-a040);
   a061=(a061*a062);
   a059=(a059+a061);
@@ -3877,11 +3877,11 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a029=(a029+a050);
   a039=(a039?a029:0);
   a047=(a047+a039);
-  a039=3.6126926861066549e-01;
+  a039=3.6126926876540610e-01;
   a039=(a039*a031);
   a039=(a026?a039:0);
   a047=(a047+a039);
-  a039=2.9226973981260068e-01;
+  a039=2.9226973944965995e-01;
   a039=(a039*a048);
   a039=(a043?a039:0);
   a039=(a035?a039:0);
@@ -3890,7 +3890,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a039=(a016?a039:0);
   a047=(a047+a039);
   a039=(a018<a019);
-  a029=4.4031973828134783e+00;
+  a029=4.4031973830985383e+00;
   a050=(a039?a029:0);
   a039=(!a039);
   a053=(a018<a012);
@@ -3904,7 +3904,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a052=(a052-a056);
   a052=(a052+a001);
   a029=(a029*a052);
-  a052=4.7029078362520824e+00;
+  a052=4.7029078365865109e+00;
   a056=casadi_sq(a054);
   a056=(a054*a056);
   a056=(a025*a056);
@@ -3926,7 +3926,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a055=(a055-a058);
   a055=(a055+a001);
   a052=(a052*a055);
-  a055=4.2499592955340377e+00;
+  a055=4.2499592954080363e+00;
   a058=casadi_sq(a054);
   a058=(a054*a058);
   a058=(a025*a058);
@@ -3948,7 +3948,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a057=(a057-a060);
   a057=(a057+a001);
   a055=(a055*a057);
-  a057=5.1362522066823653e+00;
+  a057=5.1362522070828369e+00;
   a060=casadi_sq(a054);
   a060=(a054*a060);
   a060=(a025*a060);
@@ -3970,7 +3970,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a059=(a059-a061);
   a059=(a059+a001);
   a057=(a057*a059);
-  a059=4.5963070236937043e+00;
+  a059=4.5963070237353874e+00;
   a061=casadi_sq(a054);
   a061=(a054*a061);
   a061=(a025*a061);
@@ -3992,7 +3992,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a062=(a062-a051);
   a062=(a062+a001);
   a059=(a059*a062);
-  a062=5.6109538157416390e+00;
+  a062=5.6109538159038062e+00;
   a051=casadi_sq(a054);
   a051=(a054*a051);
   a051=(a025*a051);
@@ -4015,11 +4015,11 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a029=(a029+a053);
   a039=(a039?a029:0);
   a050=(a050+a039);
-  a039=1.5488755763973208e+00;
+  a039=1.5488755765498743e+00;
   a039=(a039*a031);
   a039=(a026?a039:0);
   a050=(a050+a039);
-  a039=4.4300553539190890e-01;
+  a039=4.4300553499319406e-01;
   a039=(a039*a048);
   a039=(a043?a039:0);
   a039=(a035?a039:0);
@@ -4276,7 +4276,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a011=cos(a005);
   a041=(a029*a011);
   a061=(a018<a019);
-  a054=-8.6130105287360614e-01;
+  a054=-8.6130105290000003e-01;
   a037=(a061?a054:0);
   a061=(!a061);
   a049=(a018<a012);
@@ -4290,7 +4290,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a015=(a015-a033);
   a015=(a015+a001);
   a054=(a054*a015);
-  a015=-9.0202789831950869e-01;
+  a015=-9.0202789829999996e-01;
   a033=casadi_sq(a044);
   a033=(a044*a033);
   a033=(a025*a033);
@@ -4312,7 +4312,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a046=(a046-a063);
   a046=(a046+a001);
   a015=(a015*a046);
-  a046=-8.5089730514040696e-01;
+  a046=-8.5089730514999995e-01;
   a063=casadi_sq(a044);
   a063=(a044*a063);
   a063=(a025*a063);
@@ -4334,7 +4334,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a051=(a051-a064);
   a051=(a051+a001);
   a046=(a046*a051);
-  a051=-8.8547617808214751e-01;
+  a051=-8.8547617810000001e-01;
   a064=casadi_sq(a044);
   a064=(a044*a064);
   a064=(a025*a064);
@@ -4356,7 +4356,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a065=(a065-a066);
   a065=(a065+a001);
   a051=(a051*a065);
-  a065=-8.5327670581917914e-01;
+  a065=-8.5327670579999992e-01;
   a066=casadi_sq(a044);
   a066=(a044*a066);
   a066=(a025*a066);
@@ -4378,7 +4378,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a067=(a067-a068);
   a067=(a067+a001);
   a065=(a065*a067);
-  a067=-8.5586622535982959e-01;
+  a067=-8.5586622540000001e-01;
   a068=casadi_sq(a044);
   a068=(a044*a068);
   a068=(a025*a068);
@@ -4401,11 +4401,11 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a054=(a054+a049);
   a061=(a061?a054:0);
   a037=(a037+a061);
-  a061=-1.0344056029938531e-01;
+  a061=-1.0344056029999993e-01;
   a061=(a061*a031);
   a061=(a026?a061:0);
   a037=(a037+a061);
-  a061=-1.1703474658688362e-01;
+  a061=-1.1703474680000014e-01;
   a061=(a061*a048);
   a061=(a043?a061:0);
   a061=(a035?a061:0);
@@ -4415,7 +4415,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a037=(a037+a061);
   a037=(a037*a005);
   a061=(a018<a019);
-  a054=1.3628497496599212e-01;
+  a054=1.3628497500000000e-01;
   a049=(a061?a054:0);
   a061=(!a061);
   a015=(a018<a012);
@@ -4429,7 +4429,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a046=(a046-a063);
   a046=(a046+a001);
   a054=(a054*a046);
-  a046=1.4368499794404982e-01;
+  a046=1.4368499790000000e-01;
   a063=casadi_sq(a033);
   a063=(a033*a063);
   a063=(a025*a063);
@@ -4451,7 +4451,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a051=(a051-a064);
   a051=(a051+a001);
   a046=(a046*a051);
-  a051=1.0425806885050624e-01;
+  a051=1.0425806885000000e-01;
   a064=casadi_sq(a033);
   a064=(a033*a064);
   a064=(a025*a064);
@@ -4473,7 +4473,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a065=(a065-a066);
   a065=(a065+a001);
   a051=(a051*a065);
-  a065=1.4092875029327606e-01;
+  a065=1.4092875029999999e-01;
   a066=casadi_sq(a033);
   a066=(a033*a066);
   a066=(a025*a066);
@@ -4495,7 +4495,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a067=(a067-a068);
   a067=(a067+a001);
   a065=(a065*a067);
-  a067=1.0035229724307014e-01;
+  a067=1.0035229723500000e-01;
   a068=casadi_sq(a033);
   a068=(a033*a068);
   a068=(a025*a068);
@@ -4517,7 +4517,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a044=(a044-a069);
   a044=(a044+a001);
   a067=(a067*a044);
-  a044=6.5510075716254348e-02;
+  a044=6.5510075720000005e-02;
   a069=casadi_sq(a033);
   a069=(a033*a069);
   a069=(a025*a069);
@@ -4540,11 +4540,11 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a054=(a054+a015);
   a061=(a061?a054:0);
   a049=(a049+a061);
-  a061=3.9297998631492331e-02;
+  a061=3.9297998599999995e-02;
   a061=(a061*a031);
   a061=(a026?a061:0);
   a049=(a049+a061);
-  a061=4.0248496259977506e-03;
+  a061=4.0248495999999911e-03;
   a061=(a061*a048);
   a061=(a043?a061:0);
   a061=(a035?a061:0);
@@ -4685,7 +4685,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a094=(a094*a095);
   a094=(a076*a094);
   a095=(a018<a019);
-  a096=-1.9789021131173890e+00;
+  a096=-1.9789021130000000e+00;
   a097=(a095?a096:0);
   a095=(!a095);
   a098=(a018<a012);
@@ -4699,7 +4699,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a100=(a100-a101);
   a100=(a100+a001);
   a096=(a096*a100);
-  a100=-1.3442601812981088e+00;
+  a100=-1.3442601810000001e+00;
   a101=casadi_sq(a099);
   a101=(a099*a101);
   a101=(a025*a101);
@@ -4721,7 +4721,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a102=(a102-a103);
   a102=(a102+a001);
   a100=(a100*a102);
-  a102=-2.0380134681371822e+00;
+  a102=-2.0380134679999999e+00;
   a103=casadi_sq(a099);
   a103=(a099*a103);
   a103=(a025*a103);
@@ -4743,7 +4743,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a104=(a104-a105);
   a104=(a104+a001);
   a102=(a102*a104);
-  a104=-5.4601525904132342e-01;
+  a104=-5.4601525900000003e-01;
   a105=casadi_sq(a099);
   a105=(a099*a105);
   a105=(a025*a105);
@@ -4765,7 +4765,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a106=(a106-a107);
   a106=(a106+a001);
   a104=(a104*a106);
-  a106=1.0463070026808907e-02;
+  a106=1.0463069800000002e-02;
   a107=casadi_sq(a099);
   a107=(a099*a107);
   a107=(a025*a107);
@@ -4787,7 +4787,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a108=(a108-a109);
   a108=(a108+a001);
   a106=(a106*a108);
-  a108=1.4119090305493380e+00;
+  a108=1.4119090310000000e+00;
   a109=casadi_sq(a099);
   a109=(a099*a109);
   a109=(a025*a109);
@@ -4810,11 +4810,11 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a096=(a096+a098);
   a095=(a095?a096:0);
   a097=(a097+a095);
-  a095=7.3460175729011135e-01;
+  a095=7.3460175699999986e-01;
   a095=(a095*a031);
   a095=(a026?a095:0);
   a097=(a097+a095);
-  a095=2.9472773448599909e-01;
+  a095=2.9472773470000013e-01;
   a095=(a095*a048);
   a095=(a043?a095:0);
   a095=(a035?a095:0);
@@ -4829,7 +4829,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a097=(a097*a095);
   a039=(a039+a097);
   a095=(a018<a019);
-  a096=2.6225731027996213e-01;
+  a096=2.6225731029999999e-01;
   a098=(a095?a096:0);
   a095=(!a095);
   a100=(a018<a012);
@@ -4843,7 +4843,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a014=(a014-a101);
   a014=(a014+a001);
   a096=(a096*a014);
-  a014=3.6039387832072123e-01;
+  a014=3.6039387830000003e-01;
   a101=casadi_sq(a019);
   a101=(a019*a101);
   a101=(a025*a101);
@@ -4865,7 +4865,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a023=(a023-a019);
   a023=(a023+a001);
   a014=(a014*a023);
-  a023=2.5829108082022373e-01;
+  a023=2.5829108080000002e-01;
   a019=casadi_sq(a012);
   a019=(a012*a019);
   a019=(a025*a019);
@@ -4887,7 +4887,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a034=(a034-a012);
   a034=(a034+a001);
   a023=(a023*a034);
-  a034=4.0723452783685082e-01;
+  a034=4.0723452780000002e-01;
   a012=casadi_sq(a027);
   a012=(a027*a012);
   a012=(a025*a012);
@@ -4909,7 +4909,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a038=(a038-a027);
   a038=(a038+a001);
   a034=(a034*a038);
-  a038=3.1915449059851214e-01;
+  a038=3.1915449060000001e-01;
   a027=casadi_sq(a032);
   a027=(a032*a027);
   a027=(a025*a027);
@@ -4931,7 +4931,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a042=(a042-a036);
   a042=(a042+a001);
   a038=(a038*a042);
-  a042=3.0176399683586097e-01;
+  a042=3.0176399679999999e-01;
   a036=casadi_sq(a018);
   a036=(a018*a036);
   a025=(a025*a036);
@@ -4954,11 +4954,11 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a096=(a096+a100);
   a095=(a095?a096:0);
   a098=(a098+a095);
-  a095=7.7079453208228510e-02;
+  a095=7.7079453200000037e-02;
   a095=(a095*a031);
   a026=(a026?a095:0);
   a098=(a098+a026);
-  a026=1.7112998702809079e-02;
+  a026=1.7112998699999993e-02;
   a026=(a026*a048);
   a043=(a043?a026:0);
   a035=(a035?a043:0);
@@ -9535,19 +9535,19 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a026=(a026*a018);
   a026=sqrt(a026);
   a026=(a025/a026);
-  a018=4.4963944525599253e-01;
+  a018=4.4963944530000000e-01;
   a032=(a026<a018);
-  a033=1.4866758422281133e-02;
-  a034=4.0689924125929811e-03;
+  a033=1.4866758428503919e-02;
+  a034=4.0689923901600176e-03;
   a035=(a026-a018);
   a034=(a034*a035);
   a034=(a033+a034);
   a034=(a032?a034:0);
   a032=(!a032);
-  a035=4.9959012209835474e-01;
+  a035=4.9959012209999998e-01;
   a036=(a026<a035);
   a037=(a026-a018);
-  a038=4.9950676842362207e-02;
+  a038=4.9950676799999982e-02;
   a037=(a037/a038);
   a039=casadi_sq(a037);
   a039=(a037*a039);
@@ -9558,7 +9558,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a039=(a039-a041);
   a039=(a039+a001);
   a033=(a033*a039);
-  a039=2.0324892507545575e-04;
+  a039=2.0324892378254246e-04;
   a041=casadi_sq(a037);
   a041=(a037*a041);
   a042=casadi_sq(a037);
@@ -9567,7 +9567,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a041=(a041+a037);
   a039=(a039*a041);
   a033=(a033+a039);
-  a039=1.2725403308671654e-02;
+  a039=1.2725403311657679e-02;
   a041=-2.;
   a042=casadi_sq(a037);
   a042=(a037*a042);
@@ -9577,7 +9577,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a042=(a042+a043);
   a042=(a039*a042);
   a033=(a033+a042);
-  a042=4.1499791697788453e-04;
+  a042=4.1499791652874852e-04;
   a043=casadi_sq(a037);
   a043=(a037*a043);
   a037=casadi_sq(a037);
@@ -9586,10 +9586,10 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a033=(a033+a042);
   a033=(a036?a033:0);
   a036=(!a036);
-  a042=6.5016060378229312e-01;
+  a042=6.5016060375000007e-01;
   a043=(a026<a042);
   a037=(a026-a035);
-  a044=1.5057048168393838e-01;
+  a044=1.5057048165000009e-01;
   a037=(a037/a044);
   a045=casadi_sq(a037);
   a045=(a037*a045);
@@ -9599,7 +9599,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a045=(a045-a046);
   a045=(a045+a001);
   a039=(a039*a045);
-  a045=1.2509627538059224e-03;
+  a045=1.2509627532310077e-03;
   a046=casadi_sq(a037);
   a046=(a037*a046);
   a047=casadi_sq(a037);
@@ -9608,7 +9608,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a046=(a046+a037);
   a045=(a045*a046);
   a039=(a039+a045);
-  a045=1.5897847068777626e-02;
+  a045=1.5897847067880465e-02;
   a046=casadi_sq(a037);
   a046=(a037*a046);
   a046=(a041*a046);
@@ -9617,7 +9617,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a046=(a046+a047);
   a046=(a045*a046);
   a039=(a039+a046);
-  a046=-6.8680715582333156e-04;
+  a046=-6.8680715447507748e-04;
   a047=casadi_sq(a037);
   a047=(a037*a047);
   a037=casadi_sq(a037);
@@ -9626,10 +9626,10 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a039=(a039+a046);
   a039=(a043?a039:0);
   a043=(!a043);
-  a046=7.0035840554844320e-01;
+  a046=7.0035840549999995e-01;
   a047=(a026<a046);
   a037=(a026-a042);
-  a048=5.0197801766150074e-02;
+  a048=5.0197801749999882e-02;
   a037=(a037/a048);
   a049=casadi_sq(a037);
   a049=(a037*a049);
@@ -9639,7 +9639,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a049=(a049-a050);
   a049=(a049+a001);
   a045=(a045*a049);
-  a049=-2.2897057294378424e-04;
+  a049=-2.2897057247224037e-04;
   a050=casadi_sq(a037);
   a050=(a037*a050);
   a051=casadi_sq(a037);
@@ -9648,7 +9648,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a050=(a050+a037);
   a049=(a049*a050);
   a045=(a045+a049);
-  a049=-3.8902451937951443e-02;
+  a049=-3.8902451941110056e-02;
   a050=casadi_sq(a037);
   a050=(a037*a050);
   a050=(a041*a050);
@@ -9657,7 +9657,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a050=(a050+a051);
   a050=(a049*a050);
   a045=(a045+a050);
-  a050=7.4391736746848031e-04;
+  a050=7.4391736507054159e-04;
   a051=casadi_sq(a037);
   a051=(a037*a051);
   a037=casadi_sq(a037);
@@ -9666,10 +9666,10 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a045=(a045+a050);
   a045=(a047?a045:0);
   a047=(!a047);
-  a050=8.0001287223803907e-01;
+  a050=8.0001287224999995e-01;
   a051=(a026<a050);
   a037=(a026-a046);
-  a052=9.9654466689595878e-02;
+  a052=9.9654466750000004e-02;
   a037=(a037/a052);
   a053=casadi_sq(a037);
   a053=(a037*a053);
@@ -9679,7 +9679,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a053=(a053-a054);
   a053=(a053+a001);
   a049=(a049*a053);
-  a053=1.4768512944363797e-03;
+  a053=1.4768512910462274e-03;
   a054=casadi_sq(a037);
   a054=(a037*a054);
   a055=casadi_sq(a037);
@@ -9688,7 +9688,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a054=(a054+a037);
   a053=(a053*a054);
   a049=(a049+a053);
-  a053=1.4779817200215067e-02;
+  a053=1.4779817199106229e-02;
   a054=casadi_sq(a037);
   a054=(a037*a054);
   a054=(a041*a054);
@@ -9697,7 +9697,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a054=(a054+a055);
   a054=(a053*a054);
   a049=(a049+a054);
-  a054=2.2788352520443922e-03;
+  a054=2.2788352552357556e-03;
   a055=casadi_sq(a037);
   a055=(a037*a055);
   a037=casadi_sq(a037);
@@ -9706,10 +9706,10 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a049=(a049+a054);
   a049=(a051?a049:0);
   a051=(!a051);
-  a054=8.9972296641990257e-01;
+  a054=8.9972296640000005e-01;
   a055=(a026<a054);
   a037=(a026-a050);
-  a056=9.9710094181863496e-02;
+  a056=9.9710094150000095e-02;
   a037=(a037/a056);
   a057=casadi_sq(a037);
   a057=(a037*a057);
@@ -9719,7 +9719,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a057=(a057-a058);
   a057=(a057+a001);
   a053=(a053*a057);
-  a057=2.2801073063192612e-03;
+  a057=2.2801073074017191e-03;
   a058=casadi_sq(a037);
   a058=(a037*a058);
   a059=casadi_sq(a037);
@@ -9728,7 +9728,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a058=(a058+a037);
   a057=(a057*a058);
   a053=(a053+a057);
-  a057=3.0207162821853095e-03;
+  a057=3.0207162844106232e-03;
   a058=casadi_sq(a037);
   a058=(a037*a058);
   a058=(a041*a058);
@@ -9737,7 +9737,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a058=(a058+a059);
   a058=(a057*a058);
   a053=(a053+a058);
-  a058=3.0297669893558508e-02;
+  a058=3.0297669878723454e-02;
   a059=casadi_sq(a037);
   a059=(a037*a059);
   a037=casadi_sq(a037);
@@ -9746,7 +9746,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a053=(a053+a058);
   a053=(a055?a053:0);
   a055=(!a055);
-  a058=3.0385759979624433e-01;
+  a058=3.0385759974456333e-01;
   a059=(a026-a054);
   a058=(a058*a059);
   a057=(a057+a058);
@@ -9765,7 +9765,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a032=arg[2]? arg[2][7] : 0;
   a033=(a032<=a000);
   a033=(!a033);
-  a036=4.3739135492719267e-03;
+  a036=4.3739135316606358e-03;
   a039=(a032<a001);
   a043=1.6492096743477433e-01;
   a045=(a043*a032);
@@ -9834,7 +9834,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a049=(!a049);
   a057=(a032<a058);
   a057=(!a057);
-  a053=5.7813199120108481e-02;
+  a053=5.7813199163162618e-02;
   a037=(a032<a060);
   a059=3.9529510607015333e-01;
   a062=(a032-a058);
@@ -9862,7 +9862,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a053=(a036?a053:0);
   a034=(a034+a053);
   a053=(a026<a018);
-  a037=5.1651226875326077e-02;
+  a037=5.1651226856666801e-02;
   a059=(a053?a037:0);
   a053=(!a053);
   a061=(a026<a035);
@@ -9876,7 +9876,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a064=(a064-a066);
   a064=(a064+a001);
   a037=(a037*a064);
-  a064=5.9610913630878185e-02;
+  a064=5.9610913618000694e-02;
   a066=casadi_sq(a065);
   a066=(a065*a066);
   a066=(a041*a066);
@@ -9898,7 +9898,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a067=(a067-a068);
   a067=(a067+a001);
   a064=(a064*a067);
-  a067=4.0355251921984067e-02;
+  a067=4.0355251921636297e-02;
   a068=casadi_sq(a065);
   a068=(a065*a068);
   a068=(a041*a068);
@@ -9920,7 +9920,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a069=(a069-a070);
   a069=(a069+a001);
   a067=(a067*a069);
-  a069=1.1968560568424047e-01;
+  a069=1.1968560568169205e-01;
   a070=casadi_sq(a065);
   a070=(a065*a070);
   a070=(a041*a070);
@@ -9942,7 +9942,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a071=(a071-a072);
   a071=(a071+a001);
   a069=(a069*a071);
-  a071=5.4066619905564946e-02;
+  a071=5.4066619910165842e-02;
   a072=casadi_sq(a065);
   a072=(a065*a072);
   a072=(a041*a072);
@@ -9964,7 +9964,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a073=(a073-a074);
   a073=(a073+a001);
   a071=(a071*a073);
-  a073=8.9125330061538721e-02;
+  a073=8.9125330047541806e-02;
   a074=casadi_sq(a065);
   a074=(a065*a074);
   a074=(a041*a074);
@@ -9987,11 +9987,11 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a037=(a037+a061);
   a053=(a053?a037:0);
   a059=(a059+a053);
-  a053=6.2808240713557728e-05;
+  a053=6.2808245079024050e-05;
   a053=(a053*a045);
   a053=(a033?a053:0);
   a059=(a059+a053);
-  a053=4.1995142761235074e-03;
+  a053=4.1995143015092218e-03;
   a053=(a053*a062);
   a053=(a057?a053:0);
   a053=(a049?a053:0);
@@ -10000,8 +10000,8 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a053=(a036?a053:0);
   a059=(a059+a053);
   a053=(a026<a018);
-  a037=1.4708987919040109e-01;
-  a061=-1.0223702177185544e-01;
+  a037=1.4708987919786376e-01;
+  a061=-1.0223702179999999e-01;
   a064=(a026-a018);
   a061=(a061*a064);
   a061=(a037+a061);
@@ -10018,7 +10018,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a067=(a067-a068);
   a067=(a067+a001);
   a037=(a037*a067);
-  a067=-5.1068084358514999e-03;
+  a067=-5.1068084329263519e-03;
   a068=casadi_sq(a066);
   a068=(a066*a068);
   a069=casadi_sq(a066);
@@ -10027,7 +10027,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a068=(a068+a066);
   a067=(a067*a068);
   a037=(a037+a067);
-  a067=1.1938141361337917e-01;
+  a067=1.1938141378836209e-01;
   a068=casadi_sq(a066);
   a068=(a066*a068);
   a068=(a041*a068);
@@ -10036,7 +10036,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a068=(a068+a069);
   a068=(a067*a068);
   a037=(a037+a068);
-  a068=-5.1454791478230720e-03;
+  a068=-5.1454791429949550e-03;
   a069=casadi_sq(a066);
   a069=(a066*a069);
   a066=casadi_sq(a066);
@@ -10056,7 +10056,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a066=(a066-a070);
   a066=(a066+a001);
   a067=(a067*a066);
-  a066=-1.5510445959069049e-02;
+  a066=-1.5510445954173344e-02;
   a070=casadi_sq(a069);
   a070=(a069*a070);
   a071=casadi_sq(a069);
@@ -10065,7 +10065,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a070=(a070+a069);
   a066=(a066*a070);
   a067=(a067+a066);
-  a066=2.0039383550944917e-01;
+  a066=2.0039383550103268e-01;
   a070=casadi_sq(a069);
   a070=(a069*a070);
   a070=(a041*a070);
@@ -10074,7 +10074,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a070=(a070+a071);
   a070=(a066*a070);
   a067=(a067+a070);
-  a070=2.9032644886972100e-02;
+  a070=2.9032644880245175e-02;
   a071=casadi_sq(a069);
   a071=(a069*a071);
   a069=casadi_sq(a069);
@@ -10094,7 +10094,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a069=(a069-a072);
   a069=(a069+a001);
   a066=(a066*a069);
-  a069=9.6790216547385649e-03;
+  a069=9.6790216515635057e-03;
   a072=casadi_sq(a071);
   a072=(a071*a072);
   a073=casadi_sq(a071);
@@ -10103,7 +10103,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a072=(a072+a071);
   a069=(a069*a072);
   a066=(a066+a069);
-  a069=2.0797748264559812e-01;
+  a069=2.0797748257999404e-01;
   a072=casadi_sq(a071);
   a072=(a071*a072);
   a072=(a041*a072);
@@ -10112,7 +10112,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a072=(a072+a073);
   a072=(a069*a072);
   a066=(a066+a072);
-  a072=1.4339008203435472e-02;
+  a072=1.4339008199039060e-02;
   a073=casadi_sq(a071);
   a073=(a071*a073);
   a071=casadi_sq(a071);
@@ -10132,7 +10132,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a071=(a071-a074);
   a071=(a071+a001);
   a069=(a069*a071);
-  a071=2.8466310577262864e-02;
+  a071=2.8466310594947891e-02;
   a074=casadi_sq(a073);
   a074=(a073*a074);
   a065=casadi_sq(a073);
@@ -10141,7 +10141,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a074=(a074+a073);
   a071=(a071*a074);
   a069=(a069+a071);
-  a071=2.7841614312872059e-01;
+  a071=2.7841614311138180e-01;
   a074=casadi_sq(a073);
   a074=(a073*a074);
   a074=(a041*a074);
@@ -10150,7 +10150,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a074=(a074+a065);
   a074=(a071*a074);
   a069=(a069+a074);
-  a074=1.3809630084298450e-02;
+  a074=1.3809630092017851e-02;
   a065=casadi_sq(a073);
   a065=(a073*a065);
   a073=casadi_sq(a073);
@@ -10170,7 +10170,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a073=(a073-a075);
   a073=(a073+a001);
   a071=(a071*a073);
-  a073=1.3817338670940389e-02;
+  a073=1.3817338665873442e-02;
   a075=casadi_sq(a065);
   a075=(a065*a075);
   a076=casadi_sq(a065);
@@ -10179,7 +10179,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a075=(a075+a065);
   a073=(a073*a075);
   a071=(a071+a073);
-  a073=2.8653609594503426e-01;
+  a073=2.8653609595550317e-01;
   a075=casadi_sq(a065);
   a075=(a065*a075);
   a075=(a041*a075);
@@ -10188,7 +10188,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a075=(a075+a076);
   a075=(a073*a075);
   a071=(a071+a075);
-  a075=-2.4384082790880314e-02;
+  a075=-2.4384082784682938e-02;
   a076=casadi_sq(a065);
   a076=(a065*a076);
   a065=casadi_sq(a065);
@@ -10197,7 +10197,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a071=(a071+a075);
   a071=(a074?a071:0);
   a074=(!a074);
-  a075=-2.4454979198400550e-01;
+  a075=-2.4454979199999999e-01;
   a076=(a026-a054);
   a075=(a075*a076);
   a073=(a073+a075);
@@ -10213,11 +10213,11 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a037=(a037+a064);
   a053=(a053?a037:0);
   a061=(a061+a053);
-  a053=3.6126926861066549e-01;
+  a053=3.6126926876540610e-01;
   a053=(a053*a045);
   a053=(a033?a053:0);
   a061=(a061+a053);
-  a053=2.9226973981260068e-01;
+  a053=2.9226973944965995e-01;
   a053=(a053*a062);
   a053=(a057?a053:0);
   a053=(a049?a053:0);
@@ -10226,7 +10226,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a053=(a036?a053:0);
   a061=(a061+a053);
   a053=(a026<a018);
-  a037=4.4031973828134783e+00;
+  a037=4.4031973830985383e+00;
   a064=(a053?a037:0);
   a053=(!a053);
   a067=(a026<a035);
@@ -10240,7 +10240,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a066=(a066-a070);
   a066=(a066+a001);
   a037=(a037*a066);
-  a066=4.7029078362520824e+00;
+  a066=4.7029078365865109e+00;
   a070=casadi_sq(a068);
   a070=(a068*a070);
   a070=(a041*a070);
@@ -10262,7 +10262,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a069=(a069-a072);
   a069=(a069+a001);
   a066=(a066*a069);
-  a069=4.2499592955340377e+00;
+  a069=4.2499592954080363e+00;
   a072=casadi_sq(a068);
   a072=(a068*a072);
   a072=(a041*a072);
@@ -10284,7 +10284,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a071=(a071-a074);
   a071=(a071+a001);
   a069=(a069*a071);
-  a071=5.1362522066823653e+00;
+  a071=5.1362522070828369e+00;
   a074=casadi_sq(a068);
   a074=(a068*a074);
   a074=(a041*a074);
@@ -10306,7 +10306,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a073=(a073-a075);
   a073=(a073+a001);
   a071=(a071*a073);
-  a073=4.5963070236937043e+00;
+  a073=4.5963070237353874e+00;
   a075=casadi_sq(a068);
   a075=(a068*a075);
   a075=(a041*a075);
@@ -10328,7 +10328,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a076=(a076-a065);
   a076=(a076+a001);
   a073=(a073*a076);
-  a076=5.6109538157416390e+00;
+  a076=5.6109538159038062e+00;
   a065=casadi_sq(a068);
   a065=(a068*a065);
   a065=(a041*a065);
@@ -10351,11 +10351,11 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a037=(a037+a067);
   a053=(a053?a037:0);
   a064=(a064+a053);
-  a053=1.5488755763973208e+00;
+  a053=1.5488755765498743e+00;
   a053=(a053*a045);
   a053=(a033?a053:0);
   a064=(a064+a053);
-  a053=4.4300553539190890e-01;
+  a053=4.4300553499319406e-01;
   a053=(a053*a062);
   a053=(a057?a053:0);
   a053=(a049?a053:0);
@@ -10711,7 +10711,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a074=sin(a002);
   a072=(a034*a074);
   a059=(a026<a018);
-  a079=2.6225731027996213e-01;
+  a079=2.6225731029999999e-01;
   a081=(a059?a079:0);
   a059=(!a059);
   a082=(a026<a035);
@@ -10725,7 +10725,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a084=(a084-a085);
   a084=(a084+a001);
   a079=(a079*a084);
-  a084=3.6039387832072123e-01;
+  a084=3.6039387830000003e-01;
   a085=casadi_sq(a083);
   a085=(a083*a085);
   a085=(a041*a085);
@@ -10747,7 +10747,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a086=(a086-a087);
   a086=(a086+a001);
   a084=(a084*a086);
-  a086=2.5829108082022373e-01;
+  a086=2.5829108080000002e-01;
   a087=casadi_sq(a083);
   a087=(a083*a087);
   a087=(a041*a087);
@@ -10769,7 +10769,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a088=(a088-a089);
   a088=(a088+a001);
   a086=(a086*a088);
-  a088=4.0723452783685082e-01;
+  a088=4.0723452780000002e-01;
   a089=casadi_sq(a083);
   a089=(a083*a089);
   a089=(a041*a089);
@@ -10791,7 +10791,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a090=(a090-a091);
   a090=(a090+a001);
   a088=(a088*a090);
-  a090=3.1915449059851214e-01;
+  a090=3.1915449060000001e-01;
   a091=casadi_sq(a083);
   a091=(a083*a091);
   a091=(a041*a091);
@@ -10813,7 +10813,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a092=(a092-a093);
   a092=(a092+a001);
   a090=(a090*a092);
-  a092=3.0176399683586097e-01;
+  a092=3.0176399679999999e-01;
   a093=casadi_sq(a083);
   a093=(a083*a093);
   a093=(a041*a093);
@@ -10836,11 +10836,11 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a079=(a079+a082);
   a059=(a059?a079:0);
   a081=(a081+a059);
-  a059=7.7079453208228510e-02;
+  a059=7.7079453200000037e-02;
   a059=(a059*a045);
   a059=(a033?a059:0);
   a081=(a081+a059);
-  a059=1.7112998702809079e-02;
+  a059=1.7112998699999993e-02;
   a059=(a059*a062);
   a059=(a057?a059:0);
   a059=(a049?a059:0);
@@ -10929,7 +10929,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a092=(-a089);
   a092=(a003?a092:0);
   a093=(a026<a018);
-  a083=1.3628497496599212e-01;
+  a083=1.3628497500000000e-01;
   a094=(a093?a083:0);
   a093=(!a093);
   a095=(a026<a035);
@@ -10943,7 +10943,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a097=(a097-a098);
   a097=(a097+a001);
   a083=(a083*a097);
-  a097=1.4368499794404982e-01;
+  a097=1.4368499790000000e-01;
   a098=casadi_sq(a096);
   a098=(a096*a098);
   a098=(a041*a098);
@@ -10965,7 +10965,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a099=(a099-a100);
   a099=(a099+a001);
   a097=(a097*a099);
-  a099=1.0425806885050624e-01;
+  a099=1.0425806885000000e-01;
   a100=casadi_sq(a096);
   a100=(a096*a100);
   a100=(a041*a100);
@@ -10987,7 +10987,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a101=(a101-a102);
   a101=(a101+a001);
   a099=(a099*a101);
-  a101=1.4092875029327606e-01;
+  a101=1.4092875029999999e-01;
   a102=casadi_sq(a096);
   a102=(a096*a102);
   a102=(a041*a102);
@@ -11009,7 +11009,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a103=(a103-a104);
   a103=(a103+a001);
   a101=(a101*a103);
-  a103=1.0035229724307014e-01;
+  a103=1.0035229723500000e-01;
   a104=casadi_sq(a096);
   a104=(a096*a104);
   a104=(a041*a104);
@@ -11031,7 +11031,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a105=(a105-a106);
   a105=(a105+a001);
   a103=(a103*a105);
-  a105=6.5510075716254348e-02;
+  a105=6.5510075720000005e-02;
   a106=casadi_sq(a096);
   a106=(a096*a106);
   a106=(a041*a106);
@@ -11054,11 +11054,11 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a083=(a083+a095);
   a093=(a093?a083:0);
   a094=(a094+a093);
-  a093=3.9297998631492331e-02;
+  a093=3.9297998599999995e-02;
   a093=(a093*a045);
   a093=(a033?a093:0);
   a094=(a094+a093);
-  a093=4.0248496259977506e-03;
+  a093=4.0248495999999911e-03;
   a093=(a093*a062);
   a093=(a057?a093:0);
   a093=(a049?a093:0);
@@ -11293,7 +11293,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a095=(a095+a091);
   if (res[0]!=0) res[0][31]=a095;
   a095=(a026<a018);
-  a091=-8.6130105287360614e-01;
+  a091=-8.6130105290000003e-01;
   a098=(a095?a091:0);
   a095=(!a095);
   a106=(a026<a035);
@@ -11307,7 +11307,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a107=(a107-a108);
   a107=(a107+a001);
   a091=(a091*a107);
-  a107=-9.0202789831950869e-01;
+  a107=-9.0202789829999996e-01;
   a108=casadi_sq(a096);
   a108=(a096*a108);
   a108=(a041*a108);
@@ -11329,7 +11329,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a109=(a109-a110);
   a109=(a109+a001);
   a107=(a107*a109);
-  a109=-8.5089730514040696e-01;
+  a109=-8.5089730514999995e-01;
   a110=casadi_sq(a096);
   a110=(a096*a110);
   a110=(a041*a110);
@@ -11351,7 +11351,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a111=(a111-a112);
   a111=(a111+a001);
   a109=(a109*a111);
-  a111=-8.8547617808214751e-01;
+  a111=-8.8547617810000001e-01;
   a112=casadi_sq(a096);
   a112=(a096*a112);
   a112=(a041*a112);
@@ -11373,7 +11373,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a113=(a113-a114);
   a113=(a113+a001);
   a111=(a111*a113);
-  a113=-8.5327670581917914e-01;
+  a113=-8.5327670579999992e-01;
   a114=casadi_sq(a096);
   a114=(a096*a114);
   a114=(a041*a114);
@@ -11395,7 +11395,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a115=(a115-a116);
   a115=(a115+a001);
   a113=(a113*a115);
-  a115=-8.5586622535982959e-01;
+  a115=-8.5586622540000001e-01;
   a116=casadi_sq(a096);
   a116=(a096*a116);
   a116=(a041*a116);
@@ -11418,11 +11418,11 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a091=(a091+a106);
   a095=(a095?a091:0);
   a098=(a098+a095);
-  a095=-1.0344056029938531e-01;
+  a095=-1.0344056029999993e-01;
   a095=(a095*a045);
   a095=(a033?a095:0);
   a098=(a098+a095);
-  a095=-1.1703474658688362e-01;
+  a095=-1.1703474680000014e-01;
   a095=(a095*a062);
   a095=(a057?a095:0);
   a095=(a049?a095:0);
@@ -12211,7 +12211,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a094=(a094<a004);
   a069=(a009*a104);
   a091=(a026<a018);
-  a061=-1.9789021131173890e+00;
+  a061=-1.9789021130000000e+00;
   a067=(a091?a061:0);
   a091=(!a091);
   a066=(a026<a035);
@@ -12225,7 +12225,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a038=(a038-a071);
   a038=(a038+a001);
   a061=(a061*a038);
-  a038=-1.3442601812981088e+00;
+  a038=-1.3442601810000001e+00;
   a071=casadi_sq(a018);
   a071=(a018*a071);
   a071=(a041*a071);
@@ -12247,7 +12247,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a044=(a044-a018);
   a044=(a044+a001);
   a038=(a038*a044);
-  a044=-2.0380134681371822e+00;
+  a044=-2.0380134679999999e+00;
   a018=casadi_sq(a035);
   a018=(a035*a018);
   a018=(a041*a018);
@@ -12269,7 +12269,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a048=(a048-a035);
   a048=(a048+a001);
   a044=(a044*a048);
-  a048=-5.4601525904132342e-01;
+  a048=-5.4601525900000003e-01;
   a035=casadi_sq(a042);
   a035=(a042*a035);
   a035=(a041*a035);
@@ -12291,7 +12291,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a052=(a052-a042);
   a052=(a052+a001);
   a048=(a048*a052);
-  a052=1.0463070026808907e-02;
+  a052=1.0463069800000002e-02;
   a042=casadi_sq(a046);
   a042=(a046*a042);
   a042=(a041*a042);
@@ -12313,7 +12313,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a056=(a056-a050);
   a056=(a056+a001);
   a052=(a052*a056);
-  a056=1.4119090305493380e+00;
+  a056=1.4119090310000000e+00;
   a050=casadi_sq(a026);
   a050=(a026*a050);
   a041=(a041*a050);
@@ -12336,11 +12336,11 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a061=(a061+a066);
   a091=(a091?a061:0);
   a067=(a067+a091);
-  a091=7.3460175729011135e-01;
+  a091=7.3460175699999986e-01;
   a091=(a091*a045);
   a033=(a033?a091:0);
   a067=(a067+a033);
-  a033=2.9472773448599909e-01;
+  a033=2.9472773470000013e-01;
   a033=(a033*a062);
   a057=(a057?a033:0);
   a049=(a049?a057:0);
@@ -13201,15 +13201,15 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a025=(a025*a026);
   a025=sqrt(a025);
   a025=(a017/a025);
-  a026=4.4963944525599253e-01;
+  a026=4.4963944530000000e-01;
   a027=(a025<a026);
-  a028=-3.1897279101244563e-01;
+  a028=-3.1897279099999998e-01;
   a029=(a027?a028:0);
   a027=(!a027);
-  a030=4.9959012209835474e-01;
+  a030=4.9959012209999998e-01;
   a031=(a025<a030);
   a032=(a025-a026);
-  a033=4.9950676842362207e-02;
+  a033=4.9950676799999982e-02;
   a032=(a032/a033);
   a034=casadi_sq(a032);
   a034=(a032*a034);
@@ -13220,7 +13220,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a034=(a034-a036);
   a034=(a034+a001);
   a028=(a028*a034);
-  a034=-3.2573079403244087e-01;
+  a034=-3.2573079399999999e-01;
   a036=-2.;
   a037=casadi_sq(a032);
   a037=(a032*a037);
@@ -13232,10 +13232,10 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a028=(a028+a037);
   a028=(a031?a028:0);
   a031=(!a031);
-  a037=6.5016060378229312e-01;
+  a037=6.5016060375000007e-01;
   a032=(a025<a037);
   a038=(a025-a030);
-  a039=1.5057048168393838e-01;
+  a039=1.5057048165000009e-01;
   a038=(a038/a039);
   a040=casadi_sq(a038);
   a040=(a038*a040);
@@ -13245,7 +13245,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a040=(a040-a041);
   a040=(a040+a001);
   a034=(a034*a040);
-  a040=-3.0726570754488169e-01;
+  a040=-3.0726570755000004e-01;
   a041=casadi_sq(a038);
   a041=(a038*a041);
   a041=(a036*a041);
@@ -13256,10 +13256,10 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a034=(a034+a041);
   a034=(a032?a034:0);
   a032=(!a032);
-  a041=7.0035840554844320e-01;
+  a041=7.0035840549999995e-01;
   a038=(a025<a041);
   a042=(a025-a037);
-  a043=5.0197801766150074e-02;
+  a043=5.0197801749999882e-02;
   a042=(a042/a043);
   a044=casadi_sq(a042);
   a044=(a042*a044);
@@ -13269,7 +13269,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a044=(a044-a045);
   a044=(a044+a001);
   a040=(a040*a044);
-  a044=-3.2239336116837275e-01;
+  a044=-3.2239336120000001e-01;
   a045=casadi_sq(a042);
   a045=(a042*a045);
   a045=(a036*a045);
@@ -13280,10 +13280,10 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a040=(a040+a045);
   a040=(a038?a040:0);
   a038=(!a038);
-  a045=8.0001287223803907e-01;
+  a045=8.0001287224999995e-01;
   a042=(a025<a045);
   a046=(a025-a041);
-  a047=9.9654466689595878e-02;
+  a047=9.9654466750000004e-02;
   a046=(a046/a047);
   a048=casadi_sq(a046);
   a048=(a046*a048);
@@ -13293,7 +13293,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a048=(a048-a049);
   a048=(a048+a001);
   a044=(a044*a048);
-  a048=-3.2637744405148728e-01;
+  a048=-3.2637744405000002e-01;
   a049=casadi_sq(a046);
   a049=(a046*a049);
   a049=(a036*a049);
@@ -13304,10 +13304,10 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a044=(a044+a049);
   a044=(a042?a044:0);
   a042=(!a042);
-  a049=8.9972296641990257e-01;
+  a049=8.9972296640000005e-01;
   a046=(a025<a049);
   a050=(a025-a045);
-  a051=9.9710094181863496e-02;
+  a051=9.9710094150000095e-02;
   a050=(a050/a051);
   a052=casadi_sq(a050);
   a052=(a050*a052);
@@ -13317,7 +13317,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a052=(a052-a053);
   a052=(a052+a001);
   a048=(a048*a052);
-  a052=-3.0229206113899226e-01;
+  a052=-3.0229206110000001e-01;
   a053=casadi_sq(a050);
   a053=(a050*a053);
   a053=(a036*a053);
@@ -13343,7 +13343,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a027=arg[2]? arg[2][7] : 0;
   a028=(a027<=a000);
   a028=(!a028);
-  a031=-1.3033344063933333e-01;
+  a031=-1.3033344070000003e-01;
   a034=(a027<a001);
   a032=1.6492096743477433e-01;
   a040=(a032*a027);
@@ -13412,7 +13412,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a044=(!a044);
   a052=(a027<a053);
   a052=(!a052);
-  a048=-5.3071225981292214e-02;
+  a048=-5.3071225899999963e-02;
   a054=(a027<a055);
   a050=3.9529510607015333e-01;
   a057=(a027-a053);
@@ -13445,7 +13445,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a054=(a054/a050);
   a056=(a029*a054);
   a060=(a025<a026);
-  a059=1.2001632579318047e-01;
+  a059=1.2001632580000000e-01;
   a061=(a060?a059:0);
   a060=(!a060);
   a062=(a025<a030);
@@ -13459,7 +13459,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a064=(a064-a065);
   a064=(a064+a001);
   a059=(a059*a064);
-  a064=2.1562222888218796e-01;
+  a064=2.1562222889999999e-01;
   a065=casadi_sq(a063);
   a065=(a063*a065);
   a065=(a036*a065);
@@ -13481,7 +13481,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a066=(a066-a067);
   a066=(a066+a001);
   a064=(a064*a066);
-  a066=9.5933100190569789e-02;
+  a066=9.5933100214999997e-02;
   a067=casadi_sq(a063);
   a067=(a063*a067);
   a067=(a036*a067);
@@ -13503,7 +13503,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a068=(a068-a069);
   a068=(a068+a001);
   a066=(a066*a068);
-  a068=2.8642829862340519e-01;
+  a068=2.8642829860000002e-01;
   a069=casadi_sq(a063);
   a069=(a063*a069);
   a069=(a036*a069);
@@ -13525,7 +13525,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a070=(a070-a071);
   a070=(a070+a001);
   a068=(a068*a070);
-  a070=2.0357194825461550e-01;
+  a070=2.0357194825000000e-01;
   a071=casadi_sq(a063);
   a071=(a063*a071);
   a071=(a036*a071);
@@ -13547,7 +13547,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a072=(a072-a073);
   a072=(a072+a001);
   a070=(a070*a072);
-  a072=1.9631712272878032e-01;
+  a072=1.9631712270000001e-01;
   a073=casadi_sq(a063);
   a073=(a063*a073);
   a073=(a036*a073);
@@ -13570,11 +13570,11 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a059=(a059+a062);
   a060=(a060?a059:0);
   a061=(a061+a060);
-  a060=-1.8948033173668943e-02;
+  a060=-1.8948033200000006e-02;
   a060=(a060*a040);
   a060=(a028?a060:0);
   a061=(a061+a060);
-  a060=9.3959675812276044e-02;
+  a060=9.3959675800000003e-02;
   a060=(a060*a057);
   a060=(a052?a060:0);
   a060=(a044?a060:0);
@@ -13591,7 +13591,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a064=(a024*a056);
   a065=sin(a010);
   a066=(a025<a026);
-  a067=-3.2141447563642622e-02;
+  a067=-3.2141447560000001e-02;
   a068=(a066?a067:0);
   a066=(!a066);
   a069=(a025<a030);
@@ -13605,7 +13605,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a071=(a071-a072);
   a071=(a071+a001);
   a067=(a067*a071);
-  a071=-6.8999093949472984e-02;
+  a071=-6.8999093950000007e-02;
   a072=casadi_sq(a070);
   a072=(a070*a072);
   a072=(a036*a072);
@@ -13627,7 +13627,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a073=(a073-a063);
   a073=(a073+a001);
   a071=(a071*a073);
-  a073=-1.6506936352682765e-02;
+  a073=-1.6506936354499999e-02;
   a063=casadi_sq(a070);
   a063=(a070*a063);
   a063=(a036*a063);
@@ -13649,7 +13649,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a074=(a074-a075);
   a074=(a074+a001);
   a073=(a073*a074);
-  a074=-5.8237663378818055e-02;
+  a074=-5.8237663379999999e-02;
   a075=casadi_sq(a070);
   a075=(a070*a075);
   a075=(a036*a075);
@@ -13671,7 +13671,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a076=(a076-a077);
   a076=(a076+a001);
   a074=(a074*a076);
-  a076=-1.8880740398615842e-02;
+  a076=-1.8880740398500000e-02;
   a077=casadi_sq(a070);
   a077=(a070*a077);
   a077=(a036*a077);
@@ -13693,7 +13693,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a078=(a078-a079);
   a078=(a078+a001);
   a076=(a076*a078);
-  a078=2.3153788530807157e-02;
+  a078=2.3153788530000000e-02;
   a079=casadi_sq(a070);
   a079=(a070*a079);
   a079=(a036*a079);
@@ -13716,11 +13716,11 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a067=(a067+a069);
   a066=(a066?a067:0);
   a068=(a068+a066);
-  a066=-8.8947977284623170e-02;
+  a066=-8.8947977240000003e-02;
   a066=(a066*a040);
   a066=(a028?a066:0);
   a068=(a068+a066);
-  a066=-1.0043198159193500e-01;
+  a066=-1.0043198160000000e-01;
   a066=(a066*a057);
   a066=(a052?a066:0);
   a066=(a044?a066:0);
@@ -13730,7 +13730,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a068=(a068+a066);
   a054=(a068*a054);
   a066=(a025<a026);
-  a067=-2.0488171242785091e-01;
+  a067=-2.0488171240000000e-01;
   a069=(a066?a067:0);
   a066=(!a066);
   a071=(a025<a030);
@@ -13744,7 +13744,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a073=(a073-a063);
   a073=(a073+a001);
   a067=(a067*a073);
-  a073=-2.2788127684566054e-01;
+  a073=-2.2788127680000000e-01;
   a063=casadi_sq(a072);
   a063=(a072*a063);
   a063=(a036*a063);
@@ -13766,7 +13766,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a074=(a074-a075);
   a074=(a074+a001);
   a073=(a073*a074);
-  a074=-2.0768347078003674e-01;
+  a074=-2.0768347074999999e-01;
   a075=casadi_sq(a072);
   a075=(a072*a075);
   a075=(a036*a075);
@@ -13788,7 +13788,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a076=(a076-a077);
   a076=(a076+a001);
   a074=(a074*a076);
-  a076=-2.7157623508960943e-01;
+  a076=-2.7157623510000001e-01;
   a077=casadi_sq(a072);
   a077=(a072*a077);
   a077=(a036*a077);
@@ -13810,7 +13810,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a078=(a078-a079);
   a078=(a078+a001);
   a076=(a076*a078);
-  a078=-2.4494035216321910e-01;
+  a078=-2.4494035214999998e-01;
   a079=casadi_sq(a072);
   a079=(a072*a079);
   a079=(a036*a079);
@@ -13832,7 +13832,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a070=(a070-a080);
   a070=(a070+a001);
   a078=(a078*a070);
-  a070=-2.8043317386385391e-01;
+  a070=-2.8043317390000000e-01;
   a080=casadi_sq(a072);
   a080=(a072*a080);
   a080=(a036*a080);
@@ -13855,11 +13855,11 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a067=(a067+a071);
   a066=(a066?a067:0);
   a069=(a069+a066);
-  a066=-9.5463835959424481e-02;
+  a066=-9.5463835999999996e-02;
   a066=(a066*a040);
   a066=(a028?a066:0);
   a069=(a069+a066);
-  a066=-5.9167295504586326e-02;
+  a066=-5.9167295499999994e-02;
   a066=(a066*a057);
   a066=(a052?a066:0);
   a066=(a044?a066:0);
@@ -13885,7 +13885,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a059=(a003?a059:0);
   a054=(!a003);
   a067=(a025<a026);
-  a071=-1.7501890169162576e-01;
+  a071=-1.7501890170000001e-01;
   a073=(a067?a071:0);
   a067=(!a067);
   a063=(a025<a030);
@@ -13899,7 +13899,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a075=(a075-a076);
   a075=(a075+a001);
   a071=(a071*a075);
-  a075=-1.9003484086171604e-01;
+  a075=-1.9003484090000000e-01;
   a076=casadi_sq(a074);
   a076=(a074*a076);
   a076=(a036*a076);
@@ -13921,7 +13921,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a077=(a077-a078);
   a077=(a077+a001);
   a075=(a075*a077);
-  a077=-1.5980956420592712e-01;
+  a077=-1.5980956420000000e-01;
   a078=casadi_sq(a074);
   a078=(a074*a078);
   a078=(a036*a078);
@@ -13943,7 +13943,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a079=(a079-a070);
   a079=(a079+a001);
   a077=(a077*a079);
-  a079=-1.6467522923721062e-01;
+  a079=-1.6467522920000000e-01;
   a070=casadi_sq(a074);
   a070=(a074*a070);
   a070=(a036*a070);
@@ -13965,7 +13965,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a080=(a080-a072);
   a080=(a080+a001);
   a079=(a079*a080);
-  a080=-2.2278529703280453e-01;
+  a080=-2.2278529705000000e-01;
   a072=casadi_sq(a074);
   a072=(a074*a072);
   a072=(a036*a072);
@@ -13987,7 +13987,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a081=(a081-a082);
   a081=(a081+a001);
   a080=(a080*a081);
-  a081=-9.5740892140153397e-02;
+  a081=-9.5740892140000006e-02;
   a082=casadi_sq(a074);
   a082=(a074*a082);
   a082=(a036*a082);
@@ -14010,11 +14010,11 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a071=(a071+a063);
   a067=(a067?a071:0);
   a073=(a073+a067);
-  a067=-4.7446558016403323e-02;
+  a067=-4.7446558000000000e-02;
   a067=(a067*a040);
   a067=(a028?a067:0);
   a073=(a073+a067);
-  a067=-5.8063364389052047e-02;
+  a067=-5.8063364400000012e-02;
   a067=(a067*a057);
   a067=(a052?a067:0);
   a067=(a044?a067:0);
@@ -14036,7 +14036,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a063=(a063-a076);
   a076=(a063*a024);
   a077=(a025<a026);
-  a078=1.4417130438247325e-01;
+  a078=1.4417130440000001e-01;
   a079=(a077?a078:0);
   a077=(!a077);
   a070=(a025<a030);
@@ -14050,7 +14050,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a072=(a072-a081);
   a072=(a072+a001);
   a078=(a078*a072);
-  a072=1.4829945507665615e-01;
+  a072=1.4829945510000000e-01;
   a081=casadi_sq(a080);
   a081=(a080*a081);
   a081=(a036*a081);
@@ -14072,7 +14072,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a082=(a082-a074);
   a082=(a082+a001);
   a072=(a072*a082);
-  a082=1.5351611975010507e-01;
+  a082=1.5351611975000001e-01;
   a074=casadi_sq(a080);
   a074=(a080*a074);
   a074=(a036*a074);
@@ -14094,7 +14094,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a083=(a083-a084);
   a083=(a083+a001);
   a082=(a082*a083);
-  a083=1.7075153553672351e-01;
+  a083=1.7075153550000000e-01;
   a084=casadi_sq(a080);
   a084=(a080*a084);
   a084=(a036*a084);
@@ -14116,7 +14116,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a085=(a085-a086);
   a085=(a085+a001);
   a083=(a083*a085);
-  a085=1.8827288418277174e-01;
+  a085=1.8827288419999999e-01;
   a086=casadi_sq(a080);
   a086=(a080*a086);
   a086=(a036*a086);
@@ -14138,7 +14138,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a087=(a087-a088);
   a087=(a087+a001);
   a085=(a085*a087);
-  a087=2.1158528370199425e-01;
+  a087=2.1158528369999999e-01;
   a088=casadi_sq(a080);
   a088=(a080*a088);
   a088=(a036*a088);
@@ -14161,11 +14161,11 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a078=(a078+a070);
   a077=(a077?a078:0);
   a079=(a079+a077);
-  a077=6.4576112718845446e-03;
+  a077=6.4576112999999991e-03;
   a077=(a077*a040);
   a077=(a028?a077:0);
   a079=(a079+a077);
-  a077=3.3474914706867975e-02;
+  a077=3.3474914699999997e-02;
   a077=(a077*a057);
   a077=(a052?a077:0);
   a077=(a044?a077:0);
@@ -14274,8 +14274,8 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a059=2.2282844384775759e-08;
   a075=8.3240879999999997e+00;
   a083=(a025<a026);
-  a086=5.2441355940818113e-02;
-  a087=3.3679480519765701e-03;
+  a086=5.2441355936855213e-02;
+  a087=3.3679480520000002e-03;
   a088=(a025-a026);
   a087=(a087*a088);
   a087=(a086+a087);
@@ -14292,7 +14292,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a089=(a089-a090);
   a089=(a089+a001);
   a086=(a086*a089);
-  a089=1.6823128476614496e-04;
+  a089=1.6823128462464153e-04;
   a090=casadi_sq(a080);
   a090=(a080*a090);
   a091=casadi_sq(a080);
@@ -14301,7 +14301,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a090=(a090+a080);
   a089=(a089*a090);
   a086=(a086+a089);
-  a089=1.3729817240901523e-01;
+  a089=1.3729817235217057e-01;
   a090=casadi_sq(a080);
   a090=(a080*a090);
   a090=(a036*a090);
@@ -14310,7 +14310,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a090=(a090+a091);
   a090=(a089*a090);
   a086=(a086+a090);
-  a090=2.9539393841398432e-03;
+  a090=2.9539393817917116e-03;
   a091=casadi_sq(a080);
   a091=(a080*a091);
   a080=casadi_sq(a080);
@@ -14330,7 +14330,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a080=(a080-a092);
   a080=(a080+a001);
   a089=(a089*a080);
-  a080=8.9043052877691240e-03;
+  a080=8.9043052862355157e-03;
   a092=casadi_sq(a091);
   a092=(a091*a092);
   a093=casadi_sq(a091);
@@ -14339,7 +14339,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a092=(a092+a091);
   a080=(a080*a092);
   a089=(a089+a080);
-  a080=1.7371584008820062e-02;
+  a080=1.7371584009722565e-02;
   a092=casadi_sq(a091);
   a092=(a091*a092);
   a092=(a036*a092);
@@ -14348,7 +14348,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a092=(a092+a093);
   a092=(a080*a092);
   a089=(a089+a092);
-  a092=-5.5530517124491629e-03;
+  a092=-5.5530517110102063e-03;
   a093=casadi_sq(a091);
   a093=(a091*a093);
   a091=casadi_sq(a091);
@@ -14368,7 +14368,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a091=(a091-a094);
   a091=(a091+a001);
   a080=(a080*a091);
-  a091=-1.8512990457440911e-03;
+  a091=-1.8512990450860246e-03;
   a094=casadi_sq(a093);
   a094=(a093*a094);
   a095=casadi_sq(a093);
@@ -14377,7 +14377,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a094=(a094+a093);
   a091=(a091*a094);
   a080=(a080+a091);
-  a091=1.4759077012663835e-01;
+  a091=1.4759077006828530e-01;
   a094=casadi_sq(a093);
   a094=(a093*a094);
   a094=(a036*a094);
@@ -14386,7 +14386,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a094=(a094+a095);
   a094=(a091*a094);
   a080=(a080+a094);
-  a094=1.0237357621843027e-02;
+  a094=1.0237357619549761e-02;
   a095=casadi_sq(a093);
   a095=(a093*a095);
   a093=casadi_sq(a093);
@@ -14406,7 +14406,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a093=(a093-a096);
   a093=(a093+a001);
   a091=(a091*a093);
-  a093=2.0323567531265636e-02;
+  a093=2.0323567545570524e-02;
   a096=casadi_sq(a095);
   a096=(a095*a096);
   a097=casadi_sq(a095);
@@ -14415,7 +14415,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a096=(a096+a095);
   a093=(a093*a096);
   a091=(a091+a093);
-  a093=3.3621612763574428e-02;
+  a093=3.3621612764080384e-02;
   a096=casadi_sq(a095);
   a096=(a095*a096);
   a096=(a036*a096);
@@ -14424,7 +14424,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a096=(a096+a097);
   a096=(a093*a096);
   a091=(a091+a096);
-  a096=7.6647462673157208e-04;
+  a096=7.6647462739160639e-04;
   a097=casadi_sq(a095);
   a097=(a095*a097);
   a095=casadi_sq(a095);
@@ -14444,7 +14444,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a095=(a095-a098);
   a095=(a095+a001);
   a093=(a093*a095);
-  a095=7.6690247570601535e-04;
+  a095=7.6690247565649940e-04;
   a098=casadi_sq(a097);
   a098=(a097*a098);
   a099=casadi_sq(a097);
@@ -14453,7 +14453,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a098=(a098+a097);
   a095=(a095*a098);
   a093=(a093+a095);
-  a095=6.8671237905457011e-02;
+  a095=6.8671237892660025e-02;
   a098=casadi_sq(a097);
   a098=(a097*a098);
   a098=(a036*a098);
@@ -14462,7 +14462,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a098=(a098+a099);
   a098=(a095*a098);
   a093=(a093+a098);
-  a098=-1.3590809902503928e-02;
+  a098=-1.3590809900422010e-02;
   a099=casadi_sq(a097);
   a099=(a097*a099);
   a097=casadi_sq(a097);
@@ -14471,7 +14471,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a093=(a093+a098);
   a093=(a096?a093:0);
   a096=(!a096);
-  a098=-1.3630325007732258e-01;
+  a098=-1.3630325010000000e-01;
   a099=(a025-a049);
   a098=(a098*a099);
   a095=(a095+a098);
@@ -14487,11 +14487,11 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a086=(a086+a088);
   a083=(a083?a086:0);
   a087=(a087+a083);
-  a083=7.3764514691754296e-02;
+  a083=7.3764514699526829e-02;
   a083=(a083*a040);
   a083=(a028?a083:0);
   a087=(a087+a083);
-  a083=9.0508981855846077e-02;
+  a083=9.0508981889660056e-02;
   a083=(a083*a057);
   a083=(a052?a083:0);
   a083=(a044?a083:0);
@@ -14500,7 +14500,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a083=(a031?a083:0);
   a087=(a087+a083);
   a083=(a025<a026);
-  a086=-9.6924805419124993e-01;
+  a086=-9.6924805415068460e-01;
   a088=(a083?a086:0);
   a083=(!a083);
   a089=(a025<a030);
@@ -14514,7 +14514,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a080=(a080-a092);
   a080=(a080+a001);
   a086=(a086*a080);
-  a080=-1.1570912046915127e+00;
+  a080=-1.1570912045587338e+00;
   a092=casadi_sq(a090);
   a092=(a090*a092);
   a092=(a036*a092);
@@ -14536,7 +14536,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a091=(a091-a094);
   a091=(a091+a001);
   a080=(a080*a091);
-  a091=-7.9625476604075340e-01;
+  a091=-7.9625476607953405e-01;
   a094=casadi_sq(a090);
   a094=(a090*a094);
   a094=(a036*a094);
@@ -14558,7 +14558,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a093=(a093-a096);
   a093=(a093+a001);
   a091=(a091*a093);
-  a093=-1.1590276392029624e+00;
+  a093=-1.1590276387048710e+00;
   a096=casadi_sq(a090);
   a096=(a090*a096);
   a096=(a036*a096);
@@ -14580,7 +14580,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a095=(a095-a098);
   a095=(a095+a001);
   a093=(a093*a095);
-  a095=-8.3755504762273758e-01;
+  a095=-8.3755504765348510e-01;
   a098=casadi_sq(a090);
   a098=(a090*a098);
   a098=(a036*a098);
@@ -14602,7 +14602,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a099=(a099-a097);
   a099=(a099+a001);
   a095=(a095*a099);
-  a099=-1.6394051423624563e+00;
+  a099=-1.6394051419733484e+00;
   a097=casadi_sq(a090);
   a097=(a090*a097);
   a097=(a036*a097);
@@ -14625,11 +14625,11 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a086=(a086+a089);
   a083=(a083?a086:0);
   a088=(a088+a083);
-  a083=-2.9260929534385560e-01;
+  a083=-2.9260929546806869e-01;
   a083=(a083*a040);
   a083=(a028?a083:0);
   a088=(a088+a083);
-  a083=-1.9468746872851694e-01;
+  a083=-1.9468746908727907e-01;
   a083=(a083*a057);
   a083=(a052?a083:0);
   a083=(a044?a083:0);
@@ -15194,7 +15194,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a076=(a076+a093);
   if (res[0]!=0) res[0][43]=a076;
   a076=(a025<a026);
-  a093=-2.1904609236590421e+01;
+  a093=-2.1904609239999999e+01;
   a092=(a076?a093:0);
   a076=(!a076);
   a046=(a025<a030);
@@ -15208,7 +15208,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a101=(a101-a053);
   a101=(a101+a001);
   a093=(a093*a101);
-  a101=-2.3876717646458786e+01;
+  a101=-2.3876717650000000e+01;
   a053=casadi_sq(a096);
   a053=(a096*a053);
   a053=(a036*a053);
@@ -15230,7 +15230,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a042=(a042-a097);
   a042=(a042+a001);
   a101=(a101*a042);
-  a042=-2.2286850317981049e+01;
+  a042=-2.2286850319999999e+01;
   a097=casadi_sq(a096);
   a097=(a096*a097);
   a097=(a036*a097);
@@ -15252,7 +15252,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a055=(a055-a038);
   a055=(a055+a001);
   a042=(a042*a055);
-  a055=-2.8057734035702175e+01;
+  a055=-2.8057734040000000e+01;
   a038=casadi_sq(a096);
   a038=(a096*a038);
   a038=(a036*a038);
@@ -15274,7 +15274,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a098=(a098-a102);
   a098=(a098+a001);
   a055=(a055*a098);
-  a098=-2.8088120508987096e+01;
+  a098=-2.8088120504999999e+01;
   a102=casadi_sq(a096);
   a102=(a096*a102);
   a102=(a036*a102);
@@ -15296,7 +15296,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a103=(a103-a104);
   a103=(a103+a001);
   a098=(a098*a103);
-  a103=-3.4214024648659766e+01;
+  a103=-3.4214024649999999e+01;
   a104=casadi_sq(a096);
   a104=(a096*a104);
   a104=(a036*a104);
@@ -15319,11 +15319,11 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a093=(a093+a046);
   a076=(a076?a093:0);
   a092=(a092+a076);
-  a076=-2.0896184221214540e+00;
+  a076=-2.0896184200000008e+00;
   a076=(a076*a040);
   a076=(a028?a076:0);
   a092=(a092+a076);
-  a076=-6.3507459147047740e-01;
+  a076=-6.3507458999999855e-01;
   a076=(a076*a057);
   a076=(a052?a076:0);
   a076=(a044?a076:0);
@@ -15558,7 +15558,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a094=casadi_fabs(a063);
   a094=(a094<a004);
   a101=(a025<a026);
-  a064=-1.0301125342209476e+00;
+  a064=-1.0301125339999999e+00;
   a061=(a101?a064:0);
   a101=(!a101);
   a029=(a025<a030);
@@ -15572,7 +15572,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a100=(a100-a090);
   a100=(a100+a001);
   a064=(a064*a100);
-  a100=-1.4137013806552330e+00;
+  a100=-1.4137013810000001e+00;
   a090=casadi_sq(a076);
   a090=(a076*a090);
   a090=(a036*a090);
@@ -15594,7 +15594,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a084=(a084-a010);
   a084=(a084+a001);
   a100=(a100*a084);
-  a084=-1.0114416124778169e+00;
+  a084=-1.0114416122500001e+00;
   a010=casadi_sq(a076);
   a010=(a076*a010);
   a010=(a036*a010);
@@ -15616,7 +15616,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a046=(a046-a002);
   a046=(a046+a001);
   a084=(a084*a046);
-  a046=-1.5894301095798524e+00;
+  a046=-1.5894301099999999e+00;
   a002=casadi_sq(a076);
   a002=(a076*a002);
   a002=(a036*a002);
@@ -15638,7 +15638,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a080=(a080-a095);
   a080=(a080+a001);
   a046=(a046*a080);
-  a080=-1.2546209882230284e+00;
+  a080=-1.2546209885000001e+00;
   a095=casadi_sq(a076);
   a095=(a076*a095);
   a095=(a036*a095);
@@ -15660,7 +15660,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a056=(a056-a093);
   a056=(a056+a001);
   a080=(a080*a056);
-  a056=-1.2113024900730560e+00;
+  a056=-1.2113024900000000e+00;
   a093=casadi_sq(a076);
   a093=(a076*a093);
   a093=(a036*a093);
@@ -15683,11 +15683,11 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a064=(a064+a029);
   a101=(a101?a064:0);
   a061=(a061+a101);
-  a101=-3.1376873031993613e-01;
+  a101=-3.1376873100000013e-01;
   a101=(a101*a040);
   a101=(a028?a101:0);
   a061=(a061+a101);
-  a101=-5.6498579521056413e-02;
+  a101=-5.6498578999999882e-02;
   a101=(a101*a057);
   a101=(a052?a101:0);
   a101=(a044?a101:0);
@@ -15748,7 +15748,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a094=casadi_fabs(a064);
   a094=(a094<a004);
   a061=(a025<a026);
-  a054=1.3026173421886070e-02;
+  a054=1.3026173420000000e-02;
   a092=(a061?a054:0);
   a061=(!a061);
   a063=(a025<a030);
@@ -15762,7 +15762,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a083=(a083-a086);
   a083=(a083+a001);
   a054=(a054*a083);
-  a083=1.3046071171387513e-02;
+  a083=1.3046071170000000e-02;
   a086=casadi_sq(a089);
   a086=(a089*a086);
   a086=(a036*a086);
@@ -15784,7 +15784,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a091=(a091-a101);
   a091=(a091+a001);
   a083=(a083*a091);
-  a091=1.1185734300275602e-02;
+  a091=1.1185734301500000e-02;
   a101=casadi_sq(a089);
   a101=(a089*a101);
   a101=(a036*a101);
@@ -15806,7 +15806,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a029=(a029-a100);
   a029=(a029+a001);
   a091=(a091*a029);
-  a029=1.2265008851429860e-02;
+  a029=1.2265008850000000e-02;
   a100=casadi_sq(a089);
   a100=(a089*a100);
   a100=(a036*a100);
@@ -15828,7 +15828,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a090=(a090-a084);
   a090=(a090+a001);
   a029=(a029*a090);
-  a090=1.2904720325986198e-02;
+  a090=1.2904720330000001e-02;
   a084=casadi_sq(a089);
   a084=(a089*a084);
   a084=(a036*a084);
@@ -15850,7 +15850,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a010=(a010-a046);
   a010=(a010+a001);
   a090=(a090*a010);
-  a010=1.4099273204605694e-02;
+  a010=1.4099273200000000e-02;
   a046=casadi_sq(a089);
   a046=(a089*a046);
   a046=(a036*a046);
@@ -15873,11 +15873,11 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a054=(a054+a063);
   a061=(a061?a054:0);
   a092=(a092+a061);
-  a061=3.3256860960392202e-02;
+  a061=3.3256860959999995e-02;
   a061=(a061*a040);
   a061=(a028?a061:0);
   a092=(a092+a061);
-  a061=6.7540970066449144e-03;
+  a061=6.7540970100000014e-03;
   a061=(a061*a057);
   a061=(a052?a061:0);
   a061=(a044?a061:0);
@@ -15895,7 +15895,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a063=(a092+a054);
   a083=(a024*a063);
   a086=(a025<a026);
-  a091=3.0052283620914662e-03;
+  a091=3.0052283619999998e-03;
   a101=(a086?a091:0);
   a086=(!a086);
   a029=(a025<a030);
@@ -15909,7 +15909,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a090=(a090-a084);
   a090=(a090+a001);
   a091=(a091*a090);
-  a090=2.6052942952326098e-03;
+  a090=2.6052942949999999e-03;
   a084=casadi_sq(a100);
   a084=(a100*a084);
   a084=(a036*a084);
@@ -15931,7 +15931,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a010=(a010-a046);
   a010=(a010+a001);
   a090=(a090*a010);
-  a010=2.0991325462894213e-03;
+  a010=2.0991325464999998e-03;
   a046=casadi_sq(a100);
   a046=(a100*a046);
   a046=(a036*a046);
@@ -15953,7 +15953,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a089=(a089-a002);
   a089=(a089+a001);
   a010=(a010*a089);
-  a089=8.0656606632936332e-04;
+  a089=8.0656606629999998e-04;
   a002=casadi_sq(a100);
   a002=(a100*a002);
   a002=(a036*a002);
@@ -15975,7 +15975,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a080=(a080-a095);
   a080=(a080+a001);
   a089=(a089*a080);
-  a080=4.5146417757538419e-04;
+  a080=4.5146417759999997e-04;
   a095=casadi_sq(a100);
   a095=(a100*a095);
   a095=(a036*a095);
@@ -15997,7 +15997,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a056=(a056-a093);
   a056=(a056+a001);
   a080=(a080*a056);
-  a056=-2.6193361544352804e-03;
+  a056=-2.6193361540000001e-03;
   a093=casadi_sq(a100);
   a093=(a100*a093);
   a093=(a036*a093);
@@ -16020,11 +16020,11 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a091=(a091+a029);
   a086=(a086?a091:0);
   a101=(a101+a086);
-  a086=3.4091329407218355e-03;
+  a086=3.4091329409999998e-03;
   a086=(a086*a040);
   a086=(a028?a086:0);
   a101=(a101+a086);
-  a086=1.8617245252253276e-03;
+  a086=1.8617245249999996e-03;
   a086=(a086*a057);
   a086=(a052?a086:0);
   a086=(a044?a086:0);
@@ -16129,7 +16129,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a086=casadi_fabs(a094);
   a086=(a086<a004);
   a029=(a025<a026);
-  a088=1.1004973158611065e-02;
+  a088=1.1004973160000001e-02;
   a084=(a029?a088:0);
   a029=(!a029);
   a077=(a025<a030);
@@ -16143,7 +16143,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a083=(a083-a063);
   a083=(a083+a001);
   a088=(a088*a083);
-  a083=4.0105163942629083e-03;
+  a083=4.0105163939999997e-03;
   a063=casadi_sq(a091);
   a063=(a091*a063);
   a063=(a036*a063);
@@ -16165,7 +16165,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a061=(a061-a090);
   a061=(a061+a001);
   a083=(a083*a061);
-  a061=9.9795526971556622e-03;
+  a061=9.9795526970000003e-03;
   a090=casadi_sq(a091);
   a090=(a091*a090);
   a090=(a036*a090);
@@ -16187,7 +16187,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a010=(a010-a064);
   a010=(a010+a001);
   a061=(a061*a010);
-  a010=2.0039247499419014e-03;
+  a010=2.0039247499999998e-03;
   a064=casadi_sq(a091);
   a064=(a091*a064);
   a064=(a036*a064);
@@ -16209,7 +16209,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a046=(a046-a089);
   a046=(a046+a001);
   a010=(a010*a046);
-  a046=8.0243687281502281e-03;
+  a046=8.0243687279999993e-03;
   a089=casadi_sq(a091);
   a089=(a091*a089);
   a089=(a036*a089);
@@ -16231,7 +16231,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a002=(a002-a080);
   a002=(a002+a001);
   a046=(a046*a002);
-  a002=5.5378902219111285e-03;
+  a002=5.5378902220000002e-03;
   a080=casadi_sq(a091);
   a080=(a091*a080);
   a080=(a036*a080);
@@ -16254,11 +16254,11 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a088=(a088+a077);
   a029=(a029?a088:0);
   a084=(a084+a029);
-  a029=-3.9653783124468942e-03;
+  a029=-3.9653783140000008e-03;
   a029=(a029*a040);
   a029=(a028?a029:0);
   a084=(a084+a029);
-  a029=-7.0129775321824293e-03;
+  a029=-7.0129775320200002e-03;
   a029=(a029*a057);
   a029=(a052?a029:0);
   a029=(a044?a029:0);
@@ -16270,7 +16270,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a084=(a084*a029);
   a088=(a024*a084);
   a077=(a025<a026);
-  a083=-9.6173844166726835e-02;
+  a083=-9.6173844169999995e-02;
   a063=(a077?a083:0);
   a077=(!a077);
   a061=(a025<a030);
@@ -16284,7 +16284,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a033=(a033-a090);
   a033=(a033+a001);
   a083=(a083*a033);
-  a033=-1.0829198608386656e-01;
+  a033=-1.0829198610000000e-01;
   a090=casadi_sq(a026);
   a090=(a026*a090);
   a090=(a036*a090);
@@ -16306,7 +16306,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a039=(a039-a026);
   a039=(a039+a001);
   a033=(a033*a039);
-  a039=-8.6024899292248880e-02;
+  a039=-8.6024899295000012e-02;
   a026=casadi_sq(a030);
   a026=(a030*a026);
   a026=(a036*a026);
@@ -16328,7 +16328,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a043=(a043-a030);
   a043=(a043+a001);
   a039=(a039*a043);
-  a043=-1.1562089731677803e-01;
+  a043=-1.1562089730000000e-01;
   a030=casadi_sq(a037);
   a030=(a037*a030);
   a030=(a036*a030);
@@ -16350,7 +16350,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a047=(a047-a037);
   a047=(a047+a001);
   a043=(a043*a047);
-  a047=-1.1244868312052825e-01;
+  a047=-1.1244868312500000e-01;
   a037=casadi_sq(a041);
   a037=(a041*a037);
   a037=(a036*a037);
@@ -16372,7 +16372,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a051=(a051-a045);
   a051=(a051+a001);
   a047=(a047*a051);
-  a051=-9.2683485819112815e-02;
+  a051=-9.2683485819999994e-02;
   a045=casadi_sq(a025);
   a045=(a025*a045);
   a036=(a036*a045);
@@ -16395,11 +16395,11 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a083=(a083+a061);
   a077=(a077?a083:0);
   a063=(a063+a077);
-  a077=-1.3045796942067436e-02;
+  a077=-1.3045796930000006e-02;
   a077=(a077*a040);
   a028=(a028?a077:0);
   a063=(a063+a028);
-  a028=-2.6373745586781017e-03;
+  a028=-2.6373746000000059e-03;
   a028=(a028*a057);
   a052=(a052?a028:0);
   a044=(a044?a052:0);
@@ -17575,19 +17575,19 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a12=(a12*a23);
   a12=sqrt(a12);
   a12=(a20/a12);
-  a23=4.4963944525599253e-01;
+  a23=4.4963944530000000e-01;
   a24=(a12<a23);
-  a25=1.4708987919040109e-01;
-  a26=-1.0223702177185544e-01;
+  a25=1.4708987919786376e-01;
+  a26=-1.0223702179999999e-01;
   a27=(a12-a23);
   a26=(a26*a27);
   a26=(a25+a26);
   a26=(a24?a26:0);
   a24=(!a24);
-  a27=4.9959012209835474e-01;
+  a27=4.9959012209999998e-01;
   a28=(a12<a27);
   a29=(a12-a23);
-  a30=4.9950676842362207e-02;
+  a30=4.9950676799999982e-02;
   a29=(a29/a30);
   a31=casadi_sq(a29);
   a31=(a29*a31);
@@ -17599,7 +17599,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a33=1.;
   a31=(a31+a33);
   a25=(a25*a31);
-  a31=-5.1068084358514999e-03;
+  a31=-5.1068084329263519e-03;
   a34=casadi_sq(a29);
   a34=(a29*a34);
   a35=casadi_sq(a29);
@@ -17608,7 +17608,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a34=(a34+a29);
   a31=(a31*a34);
   a25=(a25+a31);
-  a31=1.1938141361337917e-01;
+  a31=1.1938141378836209e-01;
   a34=-2.;
   a35=casadi_sq(a29);
   a35=(a29*a35);
@@ -17618,7 +17618,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a35=(a35+a36);
   a35=(a31*a35);
   a25=(a25+a35);
-  a35=-5.1454791478230720e-03;
+  a35=-5.1454791429949550e-03;
   a36=casadi_sq(a29);
   a36=(a29*a36);
   a29=casadi_sq(a29);
@@ -17627,10 +17627,10 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a25=(a25+a35);
   a25=(a28?a25:0);
   a28=(!a28);
-  a35=6.5016060378229312e-01;
+  a35=6.5016060375000007e-01;
   a36=(a12<a35);
   a29=(a12-a27);
-  a37=1.5057048168393838e-01;
+  a37=1.5057048165000009e-01;
   a29=(a29/a37);
   a38=casadi_sq(a29);
   a38=(a29*a38);
@@ -17640,7 +17640,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a38=(a38-a39);
   a38=(a38+a33);
   a31=(a31*a38);
-  a38=-1.5510445959069049e-02;
+  a38=-1.5510445954173344e-02;
   a39=casadi_sq(a29);
   a39=(a29*a39);
   a40=casadi_sq(a29);
@@ -17649,7 +17649,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a39=(a39+a29);
   a38=(a38*a39);
   a31=(a31+a38);
-  a38=2.0039383550944917e-01;
+  a38=2.0039383550103268e-01;
   a39=casadi_sq(a29);
   a39=(a29*a39);
   a39=(a34*a39);
@@ -17658,7 +17658,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a39=(a39+a40);
   a39=(a38*a39);
   a31=(a31+a39);
-  a39=2.9032644886972100e-02;
+  a39=2.9032644880245175e-02;
   a40=casadi_sq(a29);
   a40=(a29*a40);
   a29=casadi_sq(a29);
@@ -17667,10 +17667,10 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a31=(a31+a39);
   a31=(a36?a31:0);
   a36=(!a36);
-  a39=7.0035840554844320e-01;
+  a39=7.0035840549999995e-01;
   a40=(a12<a39);
   a29=(a12-a35);
-  a41=5.0197801766150074e-02;
+  a41=5.0197801749999882e-02;
   a29=(a29/a41);
   a42=casadi_sq(a29);
   a42=(a29*a42);
@@ -17680,7 +17680,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a42=(a42-a43);
   a42=(a42+a33);
   a38=(a38*a42);
-  a42=9.6790216547385649e-03;
+  a42=9.6790216515635057e-03;
   a43=casadi_sq(a29);
   a43=(a29*a43);
   a44=casadi_sq(a29);
@@ -17689,7 +17689,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a43=(a43+a29);
   a42=(a42*a43);
   a38=(a38+a42);
-  a42=2.0797748264559812e-01;
+  a42=2.0797748257999404e-01;
   a43=casadi_sq(a29);
   a43=(a29*a43);
   a43=(a34*a43);
@@ -17698,7 +17698,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a43=(a43+a44);
   a43=(a42*a43);
   a38=(a38+a43);
-  a43=1.4339008203435472e-02;
+  a43=1.4339008199039060e-02;
   a44=casadi_sq(a29);
   a44=(a29*a44);
   a29=casadi_sq(a29);
@@ -17707,10 +17707,10 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a38=(a38+a43);
   a38=(a40?a38:0);
   a40=(!a40);
-  a43=8.0001287223803907e-01;
+  a43=8.0001287224999995e-01;
   a44=(a12<a43);
   a29=(a12-a39);
-  a45=9.9654466689595878e-02;
+  a45=9.9654466750000004e-02;
   a29=(a29/a45);
   a46=casadi_sq(a29);
   a46=(a29*a46);
@@ -17720,7 +17720,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a46=(a46-a47);
   a46=(a46+a33);
   a42=(a42*a46);
-  a46=2.8466310577262864e-02;
+  a46=2.8466310594947891e-02;
   a47=casadi_sq(a29);
   a47=(a29*a47);
   a48=casadi_sq(a29);
@@ -17729,7 +17729,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a47=(a47+a29);
   a46=(a46*a47);
   a42=(a42+a46);
-  a46=2.7841614312872059e-01;
+  a46=2.7841614311138180e-01;
   a47=casadi_sq(a29);
   a47=(a29*a47);
   a47=(a34*a47);
@@ -17738,7 +17738,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a47=(a47+a48);
   a47=(a46*a47);
   a42=(a42+a47);
-  a47=1.3809630084298450e-02;
+  a47=1.3809630092017851e-02;
   a48=casadi_sq(a29);
   a48=(a29*a48);
   a29=casadi_sq(a29);
@@ -17747,10 +17747,10 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a42=(a42+a47);
   a42=(a44?a42:0);
   a44=(!a44);
-  a47=8.9972296641990257e-01;
+  a47=8.9972296640000005e-01;
   a48=(a12<a47);
   a29=(a12-a43);
-  a49=9.9710094181863496e-02;
+  a49=9.9710094150000095e-02;
   a29=(a29/a49);
   a50=casadi_sq(a29);
   a50=(a29*a50);
@@ -17760,7 +17760,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a50=(a50-a51);
   a50=(a50+a33);
   a46=(a46*a50);
-  a50=1.3817338670940389e-02;
+  a50=1.3817338665873442e-02;
   a51=casadi_sq(a29);
   a51=(a29*a51);
   a52=casadi_sq(a29);
@@ -17769,7 +17769,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a51=(a51+a29);
   a50=(a50*a51);
   a46=(a46+a50);
-  a50=2.8653609594503426e-01;
+  a50=2.8653609595550317e-01;
   a51=casadi_sq(a29);
   a51=(a29*a51);
   a51=(a34*a51);
@@ -17778,7 +17778,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a51=(a51+a52);
   a51=(a50*a51);
   a46=(a46+a51);
-  a51=-2.4384082790880314e-02;
+  a51=-2.4384082784682938e-02;
   a52=casadi_sq(a29);
   a52=(a29*a52);
   a29=casadi_sq(a29);
@@ -17787,7 +17787,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a46=(a46+a51);
   a46=(a48?a46:0);
   a48=(!a48);
-  a51=-2.4454979198400550e-01;
+  a51=-2.4454979199999999e-01;
   a52=(a12-a47);
   a51=(a51*a52);
   a50=(a50+a51);
@@ -17807,7 +17807,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a25=0.;
   a28=(a24<=a25);
   a28=(!a28);
-  a31=3.6126926861066549e-01;
+  a31=3.6126926876540610e-01;
   a36=(a24<a33);
   a38=1.6492096743477433e-01;
   a40=(a38*a24);
@@ -17876,7 +17876,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a44=(!a44);
   a51=(a24<a52);
   a51=(!a51);
-  a48=2.9226973981260068e-01;
+  a48=2.9226973944965995e-01;
   a53=(a24<a54);
   a29=3.9529510607015333e-01;
   a56=(a24-a52);
@@ -17904,7 +17904,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a48=(a31?a48:0);
   a26=(a26+a48);
   a48=(a12<a23);
-  a53=4.4031973828134783e+00;
+  a53=4.4031973830985383e+00;
   a29=(a48?a53:0);
   a48=(!a48);
   a55=(a12<a27);
@@ -17918,7 +17918,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a58=(a58-a60);
   a58=(a58+a33);
   a53=(a53*a58);
-  a58=4.7029078362520824e+00;
+  a58=4.7029078365865109e+00;
   a60=casadi_sq(a59);
   a60=(a59*a60);
   a60=(a34*a60);
@@ -17940,7 +17940,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a61=(a61-a62);
   a61=(a61+a33);
   a58=(a58*a61);
-  a61=4.2499592955340377e+00;
+  a61=4.2499592954080363e+00;
   a62=casadi_sq(a59);
   a62=(a59*a62);
   a62=(a34*a62);
@@ -17962,7 +17962,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a63=(a63-a64);
   a63=(a63+a33);
   a61=(a61*a63);
-  a63=5.1362522066823653e+00;
+  a63=5.1362522070828369e+00;
   a64=casadi_sq(a59);
   a64=(a59*a64);
   a64=(a34*a64);
@@ -17984,7 +17984,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a65=(a65-a66);
   a65=(a65+a33);
   a63=(a63*a65);
-  a65=4.5963070236937043e+00;
+  a65=4.5963070237353874e+00;
   a66=casadi_sq(a59);
   a66=(a59*a66);
   a66=(a34*a66);
@@ -18006,7 +18006,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a67=(a67-a68);
   a67=(a67+a33);
   a65=(a65*a67);
-  a67=5.6109538157416390e+00;
+  a67=5.6109538159038062e+00;
   a68=casadi_sq(a59);
   a68=(a59*a68);
   a68=(a34*a68);
@@ -18029,11 +18029,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a53=(a53+a55);
   a48=(a48?a53:0);
   a29=(a29+a48);
-  a48=1.5488755763973208e+00;
+  a48=1.5488755765498743e+00;
   a48=(a48*a40);
   a48=(a28?a48:0);
   a29=(a29+a48);
-  a48=4.4300553539190890e-01;
+  a48=4.4300553499319406e-01;
   a48=(a48*a56);
   a48=(a51?a48:0);
   a48=(a44?a48:0);
@@ -18268,7 +18268,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a29=(a29*a53);
   a26=(a26+a29);
   a29=(a12<a23);
-  a53=-1.9789021131173890e+00;
+  a53=-1.9789021130000000e+00;
   a18=(a29?a53:0);
   a29=(!a29);
   a55=(a12<a27);
@@ -18282,7 +18282,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a48=(a48-a62);
   a48=(a48+a33);
   a53=(a53*a48);
-  a48=-1.3442601812981088e+00;
+  a48=-1.3442601810000001e+00;
   a62=casadi_sq(a60);
   a62=(a60*a62);
   a62=(a34*a62);
@@ -18304,7 +18304,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a64=(a64-a58);
   a64=(a64+a33);
   a48=(a48*a64);
-  a64=-2.0380134681371822e+00;
+  a64=-2.0380134679999999e+00;
   a58=casadi_sq(a60);
   a58=(a60*a58);
   a58=(a34*a58);
@@ -18326,7 +18326,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a66=(a66-a61);
   a66=(a66+a33);
   a64=(a64*a66);
-  a66=-5.4601525904132342e-01;
+  a66=-5.4601525900000003e-01;
   a61=casadi_sq(a60);
   a61=(a60*a61);
   a61=(a34*a61);
@@ -18348,7 +18348,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a68=(a68-a63);
   a68=(a68+a33);
   a66=(a66*a68);
-  a68=1.0463070026808907e-02;
+  a68=1.0463069800000002e-02;
   a63=casadi_sq(a60);
   a63=(a60*a63);
   a63=(a34*a63);
@@ -18370,7 +18370,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a59=(a59-a65);
   a59=(a59+a33);
   a68=(a68*a59);
-  a59=1.4119090305493380e+00;
+  a59=1.4119090310000000e+00;
   a65=casadi_sq(a60);
   a65=(a60*a65);
   a65=(a34*a65);
@@ -18393,11 +18393,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a53=(a53+a55);
   a29=(a29?a53:0);
   a18=(a18+a29);
-  a29=7.3460175729011135e-01;
+  a29=7.3460175699999986e-01;
   a29=(a29*a40);
   a29=(a28?a29:0);
   a18=(a18+a29);
-  a29=2.9472773448599909e-01;
+  a29=2.9472773470000013e-01;
   a29=(a29*a56);
   a29=(a51?a29:0);
   a29=(a44?a29:0);
@@ -18415,7 +18415,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a18=(a18*a55);
   a18=(a26+a18);
   a48=(a12<a23);
-  a62=2.6225731027996213e-01;
+  a62=2.6225731029999999e-01;
   a64=(a48?a62:0);
   a48=(!a48);
   a58=(a12<a27);
@@ -18429,7 +18429,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a61=(a61-a68);
   a61=(a61+a33);
   a62=(a62*a61);
-  a61=3.6039387832072123e-01;
+  a61=3.6039387830000003e-01;
   a68=casadi_sq(a66);
   a68=(a66*a68);
   a68=(a34*a68);
@@ -18451,7 +18451,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a63=(a63-a59);
   a63=(a63+a33);
   a61=(a61*a63);
-  a63=2.5829108082022373e-01;
+  a63=2.5829108080000002e-01;
   a59=casadi_sq(a66);
   a59=(a66*a59);
   a59=(a34*a59);
@@ -18473,7 +18473,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a65=(a65-a60);
   a65=(a65+a33);
   a63=(a63*a65);
-  a65=4.0723452783685082e-01;
+  a65=4.0723452780000002e-01;
   a60=casadi_sq(a66);
   a60=(a66*a60);
   a60=(a34*a60);
@@ -18495,7 +18495,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a69=(a69-a67);
   a69=(a69+a33);
   a65=(a65*a69);
-  a69=3.1915449059851214e-01;
+  a69=3.1915449060000001e-01;
   a67=casadi_sq(a66);
   a67=(a66*a67);
   a67=(a34*a67);
@@ -18517,7 +18517,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a70=(a70-a71);
   a70=(a70+a33);
   a69=(a69*a70);
-  a70=3.0176399683586097e-01;
+  a70=3.0176399679999999e-01;
   a71=casadi_sq(a66);
   a71=(a66*a71);
   a71=(a34*a71);
@@ -18540,11 +18540,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a62=(a62+a58);
   a48=(a48?a62:0);
   a64=(a64+a48);
-  a48=7.7079453208228510e-02;
+  a48=7.7079453200000037e-02;
   a48=(a48*a40);
   a48=(a28?a48:0);
   a64=(a64+a48);
-  a48=1.7112998702809079e-02;
+  a48=1.7112998699999993e-02;
   a48=(a48*a56);
   a48=(a51?a48:0);
   a48=(a44?a48:0);
@@ -18573,8 +18573,8 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a64=sin(a22);
   a62=(a18*a64);
   a58=(a12<a23);
-  a61=1.4866758422281133e-02;
-  a68=4.0689924125929811e-03;
+  a61=1.4866758428503919e-02;
+  a68=4.0689923901600176e-03;
   a63=(a12-a23);
   a68=(a68*a63);
   a68=(a61+a68);
@@ -18591,7 +18591,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a65=(a65-a60);
   a65=(a65+a33);
   a61=(a61*a65);
-  a65=2.0324892507545575e-04;
+  a65=2.0324892378254246e-04;
   a60=casadi_sq(a59);
   a60=(a59*a60);
   a69=casadi_sq(a59);
@@ -18600,7 +18600,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a60=(a60+a59);
   a65=(a65*a60);
   a61=(a61+a65);
-  a65=1.2725403308671654e-02;
+  a65=1.2725403311657679e-02;
   a60=casadi_sq(a59);
   a60=(a59*a60);
   a60=(a34*a60);
@@ -18609,7 +18609,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a60=(a60+a69);
   a60=(a65*a60);
   a61=(a61+a60);
-  a60=4.1499791697788453e-04;
+  a60=4.1499791652874852e-04;
   a69=casadi_sq(a59);
   a69=(a59*a69);
   a59=casadi_sq(a59);
@@ -18629,7 +18629,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a59=(a59-a67);
   a59=(a59+a33);
   a65=(a65*a59);
-  a59=1.2509627538059224e-03;
+  a59=1.2509627532310077e-03;
   a67=casadi_sq(a69);
   a67=(a69*a67);
   a70=casadi_sq(a69);
@@ -18638,7 +18638,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a67=(a67+a69);
   a59=(a59*a67);
   a65=(a65+a59);
-  a59=1.5897847068777626e-02;
+  a59=1.5897847067880465e-02;
   a67=casadi_sq(a69);
   a67=(a69*a67);
   a67=(a34*a67);
@@ -18647,7 +18647,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a67=(a67+a70);
   a67=(a59*a67);
   a65=(a65+a67);
-  a67=-6.8680715582333156e-04;
+  a67=-6.8680715447507748e-04;
   a70=casadi_sq(a69);
   a70=(a69*a70);
   a69=casadi_sq(a69);
@@ -18667,7 +18667,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a69=(a69-a71);
   a69=(a69+a33);
   a59=(a59*a69);
-  a69=-2.2897057294378424e-04;
+  a69=-2.2897057247224037e-04;
   a71=casadi_sq(a70);
   a71=(a70*a71);
   a66=casadi_sq(a70);
@@ -18676,7 +18676,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a71=(a71+a70);
   a69=(a69*a71);
   a59=(a59+a69);
-  a69=-3.8902451937951443e-02;
+  a69=-3.8902451941110056e-02;
   a71=casadi_sq(a70);
   a71=(a70*a71);
   a71=(a34*a71);
@@ -18685,7 +18685,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a71=(a71+a66);
   a71=(a69*a71);
   a59=(a59+a71);
-  a71=7.4391736746848031e-04;
+  a71=7.4391736507054159e-04;
   a66=casadi_sq(a70);
   a66=(a70*a66);
   a70=casadi_sq(a70);
@@ -18705,7 +18705,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a70=(a70-a72);
   a70=(a70+a33);
   a69=(a69*a70);
-  a70=1.4768512944363797e-03;
+  a70=1.4768512910462274e-03;
   a72=casadi_sq(a66);
   a72=(a66*a72);
   a73=casadi_sq(a66);
@@ -18714,7 +18714,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a72=(a72+a66);
   a70=(a70*a72);
   a69=(a69+a70);
-  a70=1.4779817200215067e-02;
+  a70=1.4779817199106229e-02;
   a72=casadi_sq(a66);
   a72=(a66*a72);
   a72=(a34*a72);
@@ -18723,7 +18723,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a72=(a72+a73);
   a72=(a70*a72);
   a69=(a69+a72);
-  a72=2.2788352520443922e-03;
+  a72=2.2788352552357556e-03;
   a73=casadi_sq(a66);
   a73=(a66*a73);
   a66=casadi_sq(a66);
@@ -18743,7 +18743,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a66=(a66-a74);
   a66=(a66+a33);
   a70=(a70*a66);
-  a66=2.2801073063192612e-03;
+  a66=2.2801073074017191e-03;
   a74=casadi_sq(a73);
   a74=(a73*a74);
   a75=casadi_sq(a73);
@@ -18752,7 +18752,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a74=(a74+a73);
   a66=(a66*a74);
   a70=(a70+a66);
-  a66=3.0207162821853095e-03;
+  a66=3.0207162844106232e-03;
   a74=casadi_sq(a73);
   a74=(a73*a74);
   a74=(a34*a74);
@@ -18761,7 +18761,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a74=(a74+a75);
   a74=(a66*a74);
   a70=(a70+a74);
-  a74=3.0297669893558508e-02;
+  a74=3.0297669878723454e-02;
   a75=casadi_sq(a73);
   a75=(a73*a75);
   a73=casadi_sq(a73);
@@ -18770,7 +18770,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a70=(a70+a74);
   a70=(a72?a70:0);
   a72=(!a72);
-  a74=3.0385759979624433e-01;
+  a74=3.0385759974456333e-01;
   a75=(a12-a47);
   a74=(a74*a75);
   a66=(a66+a74);
@@ -18786,11 +18786,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a61=(a61+a63);
   a58=(a58?a61:0);
   a68=(a68+a58);
-  a58=4.3739135492719267e-03;
+  a58=4.3739135316606358e-03;
   a58=(a58*a40);
   a58=(a28?a58:0);
   a68=(a68+a58);
-  a58=5.7813199120108481e-02;
+  a58=5.7813199163162618e-02;
   a58=(a58*a56);
   a58=(a51?a58:0);
   a58=(a44?a58:0);
@@ -18799,7 +18799,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a58=(a31?a58:0);
   a68=(a68+a58);
   a58=(a12<a23);
-  a61=5.1651226875326077e-02;
+  a61=5.1651226856666801e-02;
   a63=(a58?a61:0);
   a58=(!a58);
   a65=(a12<a27);
@@ -18813,7 +18813,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a59=(a59-a67);
   a59=(a59+a33);
   a61=(a61*a59);
-  a59=5.9610913630878185e-02;
+  a59=5.9610913618000694e-02;
   a67=casadi_sq(a60);
   a67=(a60*a67);
   a67=(a34*a67);
@@ -18835,7 +18835,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a69=(a69-a71);
   a69=(a69+a33);
   a59=(a59*a69);
-  a69=4.0355251921984067e-02;
+  a69=4.0355251921636297e-02;
   a71=casadi_sq(a60);
   a71=(a60*a71);
   a71=(a34*a71);
@@ -18857,7 +18857,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a70=(a70-a72);
   a70=(a70+a33);
   a69=(a69*a70);
-  a70=1.1968560568424047e-01;
+  a70=1.1968560568169205e-01;
   a72=casadi_sq(a60);
   a72=(a60*a72);
   a72=(a34*a72);
@@ -18879,7 +18879,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a66=(a66-a74);
   a66=(a66+a33);
   a70=(a70*a66);
-  a66=5.4066619905564946e-02;
+  a66=5.4066619910165842e-02;
   a74=casadi_sq(a60);
   a74=(a60*a74);
   a74=(a34*a74);
@@ -18901,7 +18901,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a75=(a75-a73);
   a75=(a75+a33);
   a66=(a66*a75);
-  a75=8.9125330061538721e-02;
+  a75=8.9125330047541806e-02;
   a73=casadi_sq(a60);
   a73=(a60*a73);
   a73=(a34*a73);
@@ -18924,11 +18924,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a61=(a61+a65);
   a58=(a58?a61:0);
   a63=(a63+a58);
-  a58=6.2808240713557728e-05;
+  a58=6.2808245079024050e-05;
   a58=(a58*a40);
   a58=(a28?a58:0);
   a63=(a63+a58);
-  a58=4.1995142761235074e-03;
+  a58=4.1995143015092218e-03;
   a58=(a58*a56);
   a58=(a51?a58:0);
   a58=(a44?a58:0);
@@ -19025,7 +19025,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a65=cos(a19);
   a61=(a61*a65);
   a59=(a12<a23);
-  a67=-8.6130105287360614e-01;
+  a67=-8.6130105290000003e-01;
   a69=(a59?a67:0);
   a59=(!a59);
   a71=(a12<a27);
@@ -19039,7 +19039,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a72=(a72-a66);
   a72=(a72+a33);
   a67=(a67*a72);
-  a72=-9.0202789831950869e-01;
+  a72=-9.0202789829999996e-01;
   a66=casadi_sq(a70);
   a66=(a70*a66);
   a66=(a34*a66);
@@ -19061,7 +19061,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a74=(a74-a75);
   a74=(a74+a33);
   a72=(a72*a74);
-  a74=-8.5089730514040696e-01;
+  a74=-8.5089730514999995e-01;
   a75=casadi_sq(a70);
   a75=(a70*a75);
   a75=(a34*a75);
@@ -19083,7 +19083,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a73=(a73-a60);
   a73=(a73+a33);
   a74=(a74*a73);
-  a73=-8.8547617808214751e-01;
+  a73=-8.8547617810000001e-01;
   a60=casadi_sq(a70);
   a60=(a70*a60);
   a60=(a34*a60);
@@ -19105,7 +19105,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a76=(a76-a77);
   a76=(a76+a33);
   a73=(a73*a76);
-  a76=-8.5327670581917914e-01;
+  a76=-8.5327670579999992e-01;
   a77=casadi_sq(a70);
   a77=(a70*a77);
   a77=(a34*a77);
@@ -19127,7 +19127,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a78=(a78-a79);
   a78=(a78+a33);
   a76=(a76*a78);
-  a78=-8.5586622535982959e-01;
+  a78=-8.5586622540000001e-01;
   a79=casadi_sq(a70);
   a79=(a70*a79);
   a79=(a34*a79);
@@ -19150,11 +19150,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a67=(a67+a71);
   a59=(a59?a67:0);
   a69=(a69+a59);
-  a59=-1.0344056029938531e-01;
+  a59=-1.0344056029999993e-01;
   a59=(a59*a40);
   a59=(a28?a59:0);
   a69=(a69+a59);
-  a59=-1.1703474658688362e-01;
+  a59=-1.1703474680000014e-01;
   a59=(a59*a56);
   a59=(a51?a59:0);
   a59=(a44?a59:0);
@@ -19166,7 +19166,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a21=asin(a21);
   a69=(a69*a21);
   a59=(a12<a23);
-  a67=1.3628497496599212e-01;
+  a67=1.3628497500000000e-01;
   a71=(a59?a67:0);
   a59=(!a59);
   a72=(a12<a27);
@@ -19180,7 +19180,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a74=(a74-a75);
   a74=(a74+a33);
   a67=(a67*a74);
-  a74=1.4368499794404982e-01;
+  a74=1.4368499790000000e-01;
   a75=casadi_sq(a66);
   a75=(a66*a75);
   a75=(a34*a75);
@@ -19202,7 +19202,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a73=(a73-a60);
   a73=(a73+a33);
   a74=(a74*a73);
-  a73=1.0425806885050624e-01;
+  a73=1.0425806885000000e-01;
   a60=casadi_sq(a66);
   a60=(a66*a60);
   a60=(a34*a60);
@@ -19224,7 +19224,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a76=(a76-a77);
   a76=(a76+a33);
   a73=(a73*a76);
-  a76=1.4092875029327606e-01;
+  a76=1.4092875029999999e-01;
   a77=casadi_sq(a66);
   a77=(a66*a77);
   a77=(a34*a77);
@@ -19246,7 +19246,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a78=(a78-a79);
   a78=(a78+a33);
   a76=(a76*a78);
-  a78=1.0035229724307014e-01;
+  a78=1.0035229723500000e-01;
   a79=casadi_sq(a66);
   a79=(a66*a79);
   a79=(a34*a79);
@@ -19268,7 +19268,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a70=(a70-a80);
   a70=(a70+a33);
   a78=(a78*a70);
-  a70=6.5510075716254348e-02;
+  a70=6.5510075720000005e-02;
   a80=casadi_sq(a66);
   a80=(a66*a80);
   a80=(a34*a80);
@@ -19291,11 +19291,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a67=(a67+a72);
   a59=(a59?a67:0);
   a71=(a71+a59);
-  a59=3.9297998631492331e-02;
+  a59=3.9297998599999995e-02;
   a59=(a59*a40);
   a59=(a28?a59:0);
   a71=(a71+a59);
-  a59=4.0248496259977506e-03;
+  a59=4.0248495999999911e-03;
   a59=(a59*a56);
   a59=(a51?a59:0);
   a59=(a44?a59:0);
@@ -19428,7 +19428,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a69=4.0567595983056979e-08;
   a26=5.9643264000000002e+01;
   a14=(a12<a23);
-  a58=-1.7501890169162576e-01;
+  a58=-1.7501890170000001e-01;
   a18=(a14?a58:0);
   a14=(!a14);
   a74=(a12<a27);
@@ -19442,7 +19442,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a65=(a65-a61);
   a65=(a65+a33);
   a58=(a58*a65);
-  a65=-1.9003484086171604e-01;
+  a65=-1.9003484090000000e-01;
   a61=casadi_sq(a62);
   a61=(a62*a61);
   a61=(a34*a61);
@@ -19464,7 +19464,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a68=(a68-a75);
   a68=(a68+a33);
   a65=(a65*a68);
-  a68=-1.5980956420592712e-01;
+  a68=-1.5980956420000000e-01;
   a75=casadi_sq(a62);
   a75=(a62*a75);
   a75=(a34*a75);
@@ -19486,7 +19486,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a09=(a09-a13);
   a09=(a09+a33);
   a68=(a68*a09);
-  a09=-1.6467522923721062e-01;
+  a09=-1.6467522920000000e-01;
   a13=casadi_sq(a62);
   a13=(a62*a13);
   a13=(a34*a13);
@@ -19508,7 +19508,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a72=(a72-a05);
   a72=(a72+a33);
   a09=(a09*a72);
-  a72=-2.2278529703280453e-01;
+  a72=-2.2278529705000000e-01;
   a05=casadi_sq(a62);
   a05=(a62*a05);
   a05=(a34*a05);
@@ -19530,7 +19530,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a17=(a17-a15);
   a17=(a17+a33);
   a72=(a72*a17);
-  a17=-9.5740892140153397e-02;
+  a17=-9.5740892140000006e-02;
   a15=casadi_sq(a62);
   a15=(a62*a15);
   a15=(a34*a15);
@@ -19553,11 +19553,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a58=(a58+a74);
   a14=(a14?a58:0);
   a18=(a18+a14);
-  a14=-4.7446558016403323e-02;
+  a14=-4.7446558000000000e-02;
   a14=(a14*a40);
   a14=(a28?a14:0);
   a18=(a18+a14);
-  a14=-5.8063364389052047e-02;
+  a14=-5.8063364400000012e-02;
   a14=(a14*a56);
   a14=(a51?a14:0);
   a14=(a44?a14:0);
@@ -19567,7 +19567,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a18=(a18+a14);
   a18=(a18*a21);
   a14=(a12<a23);
-  a58=-3.1897279101244563e-01;
+  a58=-3.1897279099999998e-01;
   a74=(a14?a58:0);
   a14=(!a14);
   a65=(a12<a27);
@@ -19581,7 +19581,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a68=(a68-a75);
   a68=(a68+a33);
   a58=(a58*a68);
-  a68=-3.2573079403244087e-01;
+  a68=-3.2573079399999999e-01;
   a75=casadi_sq(a61);
   a75=(a61*a75);
   a75=(a34*a75);
@@ -19603,7 +19603,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a09=(a09-a13);
   a09=(a09+a33);
   a68=(a68*a09);
-  a09=-3.0726570754488169e-01;
+  a09=-3.0726570755000004e-01;
   a13=casadi_sq(a61);
   a13=(a61*a13);
   a13=(a34*a13);
@@ -19625,7 +19625,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a72=(a72-a05);
   a72=(a72+a33);
   a09=(a09*a72);
-  a72=-3.2239336116837275e-01;
+  a72=-3.2239336120000001e-01;
   a05=casadi_sq(a61);
   a05=(a61*a05);
   a05=(a34*a05);
@@ -19647,7 +19647,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a17=(a17-a15);
   a17=(a17+a33);
   a72=(a72*a17);
-  a17=-3.2637744405148728e-01;
+  a17=-3.2637744405000002e-01;
   a15=casadi_sq(a61);
   a15=(a61*a15);
   a15=(a34*a15);
@@ -19669,7 +19669,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a62=(a62-a73);
   a62=(a62+a33);
   a17=(a17*a62);
-  a62=-3.0229206113899226e-01;
+  a62=-3.0229206110000001e-01;
   a73=casadi_sq(a61);
   a73=(a61*a73);
   a73=(a34*a73);
@@ -19692,11 +19692,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a58=(a58+a65);
   a14=(a14?a58:0);
   a74=(a74+a14);
-  a14=-1.3033344063933333e-01;
+  a14=-1.3033344070000003e-01;
   a14=(a14*a40);
   a14=(a28?a14:0);
   a74=(a74+a14);
-  a14=-5.3071225981292214e-02;
+  a14=-5.3071225899999963e-02;
   a14=(a14*a56);
   a14=(a51?a14:0);
   a14=(a44?a14:0);
@@ -19719,7 +19719,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a74=(a74*a14);
   a18=(a18+a74);
   a74=(a12<a23);
-  a65=1.2001632579318047e-01;
+  a65=1.2001632580000000e-01;
   a75=(a74?a65:0);
   a74=(!a74);
   a09=(a12<a27);
@@ -19733,7 +19733,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a72=(a72-a05);
   a72=(a72+a33);
   a65=(a65*a72);
-  a72=2.1562222888218796e-01;
+  a72=2.1562222889999999e-01;
   a05=casadi_sq(a13);
   a05=(a13*a05);
   a05=(a34*a05);
@@ -19755,7 +19755,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a17=(a17-a15);
   a17=(a17+a33);
   a72=(a72*a17);
-  a17=9.5933100190569789e-02;
+  a17=9.5933100214999997e-02;
   a15=casadi_sq(a13);
   a15=(a13*a15);
   a15=(a34*a15);
@@ -19777,7 +19777,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a62=(a62-a73);
   a62=(a62+a33);
   a17=(a17*a62);
-  a62=2.8642829862340519e-01;
+  a62=2.8642829860000002e-01;
   a73=casadi_sq(a13);
   a73=(a13*a73);
   a73=(a34*a73);
@@ -19799,7 +19799,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a61=(a61-a60);
   a61=(a61+a33);
   a62=(a62*a61);
-  a61=2.0357194825461550e-01;
+  a61=2.0357194825000000e-01;
   a60=casadi_sq(a13);
   a60=(a13*a60);
   a60=(a34*a60);
@@ -19821,7 +19821,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a76=(a76-a77);
   a76=(a76+a33);
   a61=(a61*a76);
-  a76=1.9631712272878032e-01;
+  a76=1.9631712270000001e-01;
   a77=casadi_sq(a13);
   a77=(a13*a77);
   a77=(a34*a77);
@@ -19844,11 +19844,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a65=(a65+a09);
   a74=(a74?a65:0);
   a75=(a75+a74);
-  a74=-1.8948033173668943e-02;
+  a74=-1.8948033200000006e-02;
   a74=(a74*a40);
   a74=(a28?a74:0);
   a75=(a75+a74);
-  a74=9.3959675812276044e-02;
+  a74=9.3959675800000003e-02;
   a74=(a74*a56);
   a74=(a51?a74:0);
   a74=(a44?a74:0);
@@ -19867,7 +19867,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a75=(a75*a74);
   a18=(a18+a75);
   a75=(a12<a23);
-  a20=1.3026173421886070e-02;
+  a20=1.3026173420000000e-02;
   a68=(a75?a20:0);
   a75=(!a75);
   a58=(a12<a27);
@@ -19881,7 +19881,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a09=(a09-a72);
   a09=(a09+a33);
   a20=(a20*a09);
-  a09=1.3046071171387513e-02;
+  a09=1.3046071170000000e-02;
   a72=casadi_sq(a65);
   a72=(a65*a72);
   a72=(a34*a72);
@@ -19903,7 +19903,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a05=(a05-a17);
   a05=(a05+a33);
   a09=(a09*a05);
-  a05=1.1185734300275602e-02;
+  a05=1.1185734301500000e-02;
   a17=casadi_sq(a65);
   a17=(a65*a17);
   a17=(a34*a17);
@@ -19925,7 +19925,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a15=(a15-a62);
   a15=(a15+a33);
   a05=(a05*a15);
-  a15=1.2265008851429860e-02;
+  a15=1.2265008850000000e-02;
   a62=casadi_sq(a65);
   a62=(a65*a62);
   a62=(a34*a62);
@@ -19947,7 +19947,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a73=(a73-a61);
   a73=(a73+a33);
   a15=(a15*a73);
-  a73=1.2904720325986198e-02;
+  a73=1.2904720330000001e-02;
   a61=casadi_sq(a65);
   a61=(a65*a61);
   a61=(a34*a61);
@@ -19969,7 +19969,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a60=(a60-a76);
   a60=(a60+a33);
   a73=(a73*a60);
-  a60=1.4099273204605694e-02;
+  a60=1.4099273200000000e-02;
   a76=casadi_sq(a65);
   a76=(a65*a76);
   a76=(a34*a76);
@@ -19992,11 +19992,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a20=(a20+a58);
   a75=(a75?a20:0);
   a68=(a68+a75);
-  a75=3.3256860960392202e-02;
+  a75=3.3256860959999995e-02;
   a75=(a75*a40);
   a75=(a28?a75:0);
   a68=(a68+a75);
-  a75=6.7540970066449144e-03;
+  a75=6.7540970100000014e-03;
   a75=(a75*a56);
   a75=(a51?a75:0);
   a75=(a44?a75:0);
@@ -20010,7 +20010,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a68=(a68*a20);
   a18=(a18+a68);
   a68=(a12<a23);
-  a58=1.1004973158611065e-02;
+  a58=1.1004973160000001e-02;
   a09=(a68?a58:0);
   a68=(!a68);
   a72=(a12<a27);
@@ -20024,7 +20024,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a17=(a17-a15);
   a17=(a17+a33);
   a58=(a58*a17);
-  a17=4.0105163942629083e-03;
+  a17=4.0105163939999997e-03;
   a15=casadi_sq(a05);
   a15=(a05*a15);
   a15=(a34*a15);
@@ -20046,7 +20046,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a62=(a62-a73);
   a62=(a62+a33);
   a17=(a17*a62);
-  a62=9.9795526971556622e-03;
+  a62=9.9795526970000003e-03;
   a73=casadi_sq(a05);
   a73=(a05*a73);
   a73=(a34*a73);
@@ -20068,7 +20068,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a61=(a61-a60);
   a61=(a61+a33);
   a62=(a62*a61);
-  a61=2.0039247499419014e-03;
+  a61=2.0039247499999998e-03;
   a60=casadi_sq(a05);
   a60=(a05*a60);
   a60=(a34*a60);
@@ -20090,7 +20090,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a76=(a76-a65);
   a76=(a76+a33);
   a61=(a61*a76);
-  a76=8.0243687281502281e-03;
+  a76=8.0243687279999993e-03;
   a65=casadi_sq(a05);
   a65=(a05*a65);
   a65=(a34*a65);
@@ -20112,7 +20112,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a77=(a77-a13);
   a77=(a77+a33);
   a76=(a76*a77);
-  a77=5.5378902219111285e-03;
+  a77=5.5378902220000002e-03;
   a13=casadi_sq(a05);
   a13=(a05*a13);
   a13=(a34*a13);
@@ -20135,11 +20135,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a58=(a58+a72);
   a68=(a68?a58:0);
   a09=(a09+a68);
-  a68=-3.9653783124468942e-03;
+  a68=-3.9653783140000008e-03;
   a68=(a68*a40);
   a68=(a28?a68:0);
   a09=(a09+a68);
-  a68=-7.0129775321824293e-03;
+  a68=-7.0129775320200002e-03;
   a68=(a68*a56);
   a68=(a51?a68:0);
   a68=(a44?a68:0);
@@ -20161,7 +20161,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a18=(a18+a09);
   a09=(a18*a63);
   a68=(a12<a23);
-  a58=1.4417130438247325e-01;
+  a58=1.4417130440000001e-01;
   a72=(a68?a58:0);
   a68=(!a68);
   a17=(a12<a27);
@@ -20175,7 +20175,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a62=(a62-a73);
   a62=(a62+a33);
   a58=(a58*a62);
-  a62=1.4829945507665615e-01;
+  a62=1.4829945510000000e-01;
   a73=casadi_sq(a15);
   a73=(a15*a73);
   a73=(a34*a73);
@@ -20197,7 +20197,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a61=(a61-a60);
   a61=(a61+a33);
   a62=(a62*a61);
-  a61=1.5351611975010507e-01;
+  a61=1.5351611975000001e-01;
   a60=casadi_sq(a15);
   a60=(a15*a60);
   a60=(a34*a60);
@@ -20219,7 +20219,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a76=(a76-a65);
   a76=(a76+a33);
   a61=(a61*a76);
-  a76=1.7075153553672351e-01;
+  a76=1.7075153550000000e-01;
   a65=casadi_sq(a15);
   a65=(a15*a65);
   a65=(a34*a65);
@@ -20241,7 +20241,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a77=(a77-a13);
   a77=(a77+a33);
   a76=(a76*a77);
-  a77=1.8827288418277174e-01;
+  a77=1.8827288419999999e-01;
   a13=casadi_sq(a15);
   a13=(a15*a13);
   a13=(a34*a13);
@@ -20263,7 +20263,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a05=(a05-a78);
   a05=(a05+a33);
   a77=(a77*a05);
-  a05=2.1158528370199425e-01;
+  a05=2.1158528369999999e-01;
   a78=casadi_sq(a15);
   a78=(a15*a78);
   a78=(a34*a78);
@@ -20286,11 +20286,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a58=(a58+a17);
   a68=(a68?a58:0);
   a72=(a72+a68);
-  a68=6.4576112718845446e-03;
+  a68=6.4576112999999991e-03;
   a68=(a68*a40);
   a68=(a28?a68:0);
   a72=(a72+a68);
-  a68=3.3474914706867975e-02;
+  a68=3.3474914699999997e-02;
   a68=(a68*a56);
   a68=(a51?a68:0);
   a68=(a44?a68:0);
@@ -20300,7 +20300,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a72=(a72+a68);
   a72=(a72*a21);
   a21=(a12<a23);
-  a68=-3.2141447563642622e-02;
+  a68=-3.2141447560000001e-02;
   a58=(a21?a68:0);
   a21=(!a21);
   a17=(a12<a27);
@@ -20314,7 +20314,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a73=(a73-a61);
   a73=(a73+a33);
   a68=(a68*a73);
-  a73=-6.8999093949472984e-02;
+  a73=-6.8999093950000007e-02;
   a61=casadi_sq(a62);
   a61=(a62*a61);
   a61=(a34*a61);
@@ -20336,7 +20336,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a60=(a60-a76);
   a60=(a60+a33);
   a73=(a73*a60);
-  a60=-1.6506936352682765e-02;
+  a60=-1.6506936354499999e-02;
   a76=casadi_sq(a62);
   a76=(a62*a76);
   a76=(a34*a76);
@@ -20358,7 +20358,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a65=(a65-a77);
   a65=(a65+a33);
   a60=(a60*a65);
-  a65=-5.8237663378818055e-02;
+  a65=-5.8237663379999999e-02;
   a77=casadi_sq(a62);
   a77=(a62*a77);
   a77=(a34*a77);
@@ -20380,7 +20380,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a13=(a13-a05);
   a13=(a13+a33);
   a65=(a65*a13);
-  a13=-1.8880740398615842e-02;
+  a13=-1.8880740398500000e-02;
   a05=casadi_sq(a62);
   a05=(a62*a05);
   a05=(a34*a05);
@@ -20402,7 +20402,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a78=(a78-a15);
   a78=(a78+a33);
   a13=(a13*a78);
-  a78=2.3153788530807157e-02;
+  a78=2.3153788530000000e-02;
   a15=casadi_sq(a62);
   a15=(a62*a15);
   a15=(a34*a15);
@@ -20425,11 +20425,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a68=(a68+a17);
   a21=(a21?a68:0);
   a58=(a58+a21);
-  a21=-8.8947977284623170e-02;
+  a21=-8.8947977240000003e-02;
   a21=(a21*a40);
   a21=(a28?a21:0);
   a58=(a58+a21);
-  a21=-1.0043198159193500e-01;
+  a21=-1.0043198160000000e-01;
   a21=(a21*a56);
   a21=(a51?a21:0);
   a21=(a44?a21:0);
@@ -20440,7 +20440,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a58=(a58*a14);
   a72=(a72+a58);
   a58=(a12<a23);
-  a14=-2.0488171242785091e-01;
+  a14=-2.0488171240000000e-01;
   a21=(a58?a14:0);
   a58=(!a58);
   a68=(a12<a27);
@@ -20454,7 +20454,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a73=(a73-a61);
   a73=(a73+a33);
   a14=(a14*a73);
-  a73=-2.2788127684566054e-01;
+  a73=-2.2788127680000000e-01;
   a61=casadi_sq(a17);
   a61=(a17*a61);
   a61=(a34*a61);
@@ -20476,7 +20476,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a60=(a60-a76);
   a60=(a60+a33);
   a73=(a73*a60);
-  a60=-2.0768347078003674e-01;
+  a60=-2.0768347074999999e-01;
   a76=casadi_sq(a17);
   a76=(a17*a76);
   a76=(a34*a76);
@@ -20498,7 +20498,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a65=(a65-a77);
   a65=(a65+a33);
   a60=(a60*a65);
-  a65=-2.7157623508960943e-01;
+  a65=-2.7157623510000001e-01;
   a77=casadi_sq(a17);
   a77=(a17*a77);
   a77=(a34*a77);
@@ -20520,7 +20520,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a13=(a13-a05);
   a13=(a13+a33);
   a65=(a65*a13);
-  a13=-2.4494035216321910e-01;
+  a13=-2.4494035214999998e-01;
   a05=casadi_sq(a17);
   a05=(a17*a05);
   a05=(a34*a05);
@@ -20542,7 +20542,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a78=(a78-a15);
   a78=(a78+a33);
   a13=(a13*a78);
-  a78=-2.8043317386385391e-01;
+  a78=-2.8043317390000000e-01;
   a15=casadi_sq(a17);
   a15=(a17*a15);
   a15=(a34*a15);
@@ -20565,11 +20565,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a14=(a14+a68);
   a58=(a58?a14:0);
   a21=(a21+a58);
-  a58=-9.5463835959424481e-02;
+  a58=-9.5463835999999996e-02;
   a58=(a58*a40);
   a58=(a28?a58:0);
   a21=(a21+a58);
-  a58=-5.9167295504586326e-02;
+  a58=-5.9167295499999994e-02;
   a58=(a58*a56);
   a58=(a51?a58:0);
   a58=(a44?a58:0);
@@ -20580,7 +20580,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a21=(a21*a74);
   a72=(a72+a21);
   a21=(a12<a23);
-  a74=3.0052283620914662e-03;
+  a74=3.0052283619999998e-03;
   a58=(a21?a74:0);
   a21=(!a21);
   a14=(a12<a27);
@@ -20594,7 +20594,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a73=(a73-a61);
   a73=(a73+a33);
   a74=(a74*a73);
-  a73=2.6052942952326098e-03;
+  a73=2.6052942949999999e-03;
   a61=casadi_sq(a68);
   a61=(a68*a61);
   a61=(a34*a61);
@@ -20616,7 +20616,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a60=(a60-a76);
   a60=(a60+a33);
   a73=(a73*a60);
-  a60=2.0991325462894213e-03;
+  a60=2.0991325464999998e-03;
   a76=casadi_sq(a68);
   a76=(a68*a76);
   a76=(a34*a76);
@@ -20638,7 +20638,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a65=(a65-a77);
   a65=(a65+a33);
   a60=(a60*a65);
-  a65=8.0656606632936332e-04;
+  a65=8.0656606629999998e-04;
   a77=casadi_sq(a68);
   a77=(a68*a77);
   a77=(a34*a77);
@@ -20660,7 +20660,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a13=(a13-a05);
   a13=(a13+a33);
   a65=(a65*a13);
-  a13=4.5146417757538419e-04;
+  a13=4.5146417759999997e-04;
   a05=casadi_sq(a68);
   a05=(a68*a05);
   a05=(a34*a05);
@@ -20682,7 +20682,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a78=(a78-a15);
   a78=(a78+a33);
   a13=(a13*a78);
-  a78=-2.6193361544352804e-03;
+  a78=-2.6193361540000001e-03;
   a15=casadi_sq(a68);
   a15=(a68*a15);
   a15=(a34*a15);
@@ -20705,11 +20705,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a74=(a74+a14);
   a21=(a21?a74:0);
   a58=(a58+a21);
-  a21=3.4091329407218355e-03;
+  a21=3.4091329409999998e-03;
   a21=(a21*a40);
   a21=(a28?a21:0);
   a58=(a58+a21);
-  a21=1.8617245252253276e-03;
+  a21=1.8617245249999996e-03;
   a21=(a21*a56);
   a21=(a51?a21:0);
   a21=(a44?a21:0);
@@ -20721,7 +20721,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a58=(a58*a20);
   a72=(a72+a58);
   a58=(a12<a23);
-  a20=-9.6173844166726835e-02;
+  a20=-9.6173844169999995e-02;
   a75=(a58?a20:0);
   a58=(!a58);
   a21=(a12<a27);
@@ -20735,7 +20735,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a14=(a14-a73);
   a14=(a14+a33);
   a20=(a20*a14);
-  a14=-1.0829198608386656e-01;
+  a14=-1.0829198610000000e-01;
   a73=casadi_sq(a74);
   a73=(a74*a73);
   a73=(a34*a73);
@@ -20757,7 +20757,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a61=(a61-a60);
   a61=(a61+a33);
   a14=(a14*a61);
-  a61=-8.6024899292248880e-02;
+  a61=-8.6024899295000012e-02;
   a60=casadi_sq(a74);
   a60=(a74*a60);
   a60=(a34*a60);
@@ -20779,7 +20779,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a76=(a76-a65);
   a76=(a76+a33);
   a61=(a61*a76);
-  a76=-1.1562089731677803e-01;
+  a76=-1.1562089730000000e-01;
   a65=casadi_sq(a74);
   a65=(a74*a65);
   a65=(a34*a65);
@@ -20801,7 +20801,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a77=(a77-a13);
   a77=(a77+a33);
   a76=(a76*a77);
-  a77=-1.1244868312052825e-01;
+  a77=-1.1244868312500000e-01;
   a13=casadi_sq(a74);
   a13=(a74*a13);
   a13=(a34*a13);
@@ -20823,7 +20823,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a05=(a05-a78);
   a05=(a05+a33);
   a77=(a77*a05);
-  a05=-9.2683485819112815e-02;
+  a05=-9.2683485819999994e-02;
   a78=casadi_sq(a74);
   a78=(a74*a78);
   a78=(a34*a78);
@@ -20846,11 +20846,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a20=(a20+a21);
   a58=(a58?a20:0);
   a75=(a75+a58);
-  a58=-1.3045796942067436e-02;
+  a58=-1.3045796930000006e-02;
   a58=(a58*a40);
   a58=(a28?a58:0);
   a75=(a75+a58);
-  a58=-2.6373745586781017e-03;
+  a58=-2.6373746000000059e-03;
   a58=(a58*a56);
   a58=(a51?a58:0);
   a58=(a44?a58:0);
@@ -20910,8 +20910,8 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   if (res[0]!=0) res[0][6]=a69;
   a69=2.2282844384775759e-08;
   a58=(a12<a23);
-  a53=5.2441355940818113e-02;
-  a75=3.3679480519765701e-03;
+  a53=5.2441355936855213e-02;
+  a75=3.3679480520000002e-03;
   a72=(a12-a23);
   a75=(a75*a72);
   a75=(a53+a75);
@@ -20928,7 +20928,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a64=(a64-a20);
   a64=(a64+a33);
   a53=(a53*a64);
-  a64=1.6823128476614496e-04;
+  a64=1.6823128462464153e-04;
   a20=casadi_sq(a63);
   a20=(a63*a20);
   a21=casadi_sq(a63);
@@ -20937,7 +20937,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a20=(a20+a63);
   a64=(a64*a20);
   a53=(a53+a64);
-  a64=1.3729817240901523e-01;
+  a64=1.3729817235217057e-01;
   a20=casadi_sq(a63);
   a20=(a63*a20);
   a20=(a34*a20);
@@ -20946,7 +20946,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a20=(a20+a21);
   a20=(a64*a20);
   a53=(a53+a20);
-  a20=2.9539393841398432e-03;
+  a20=2.9539393817917116e-03;
   a21=casadi_sq(a63);
   a21=(a63*a21);
   a63=casadi_sq(a63);
@@ -20966,7 +20966,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a63=(a63-a14);
   a63=(a63+a33);
   a64=(a64*a63);
-  a63=8.9043052877691240e-03;
+  a63=8.9043052862355157e-03;
   a14=casadi_sq(a21);
   a14=(a21*a14);
   a73=casadi_sq(a21);
@@ -20975,7 +20975,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a14=(a14+a21);
   a63=(a63*a14);
   a64=(a64+a63);
-  a63=1.7371584008820062e-02;
+  a63=1.7371584009722565e-02;
   a14=casadi_sq(a21);
   a14=(a21*a14);
   a14=(a34*a14);
@@ -20984,7 +20984,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a14=(a14+a73);
   a14=(a63*a14);
   a64=(a64+a14);
-  a14=-5.5530517124491629e-03;
+  a14=-5.5530517110102063e-03;
   a73=casadi_sq(a21);
   a73=(a21*a73);
   a21=casadi_sq(a21);
@@ -21004,7 +21004,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a21=(a21-a61);
   a21=(a21+a33);
   a63=(a63*a21);
-  a21=-1.8512990457440911e-03;
+  a21=-1.8512990450860246e-03;
   a61=casadi_sq(a73);
   a61=(a73*a61);
   a60=casadi_sq(a73);
@@ -21013,7 +21013,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a61=(a61+a73);
   a21=(a21*a61);
   a63=(a63+a21);
-  a21=1.4759077012663835e-01;
+  a21=1.4759077006828530e-01;
   a61=casadi_sq(a73);
   a61=(a73*a61);
   a61=(a34*a61);
@@ -21022,7 +21022,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a61=(a61+a60);
   a61=(a21*a61);
   a63=(a63+a61);
-  a61=1.0237357621843027e-02;
+  a61=1.0237357619549761e-02;
   a60=casadi_sq(a73);
   a60=(a73*a60);
   a73=casadi_sq(a73);
@@ -21042,7 +21042,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a73=(a73-a76);
   a73=(a73+a33);
   a21=(a21*a73);
-  a73=2.0323567531265636e-02;
+  a73=2.0323567545570524e-02;
   a76=casadi_sq(a60);
   a76=(a60*a76);
   a65=casadi_sq(a60);
@@ -21051,7 +21051,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a76=(a76+a60);
   a73=(a73*a76);
   a21=(a21+a73);
-  a73=3.3621612763574428e-02;
+  a73=3.3621612764080384e-02;
   a76=casadi_sq(a60);
   a76=(a60*a76);
   a76=(a34*a76);
@@ -21060,7 +21060,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a76=(a76+a65);
   a76=(a73*a76);
   a21=(a21+a76);
-  a76=7.6647462673157208e-04;
+  a76=7.6647462739160639e-04;
   a65=casadi_sq(a60);
   a65=(a60*a65);
   a60=casadi_sq(a60);
@@ -21080,7 +21080,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a60=(a60-a77);
   a60=(a60+a33);
   a73=(a73*a60);
-  a60=7.6690247570601535e-04;
+  a60=7.6690247565649940e-04;
   a77=casadi_sq(a65);
   a77=(a65*a77);
   a13=casadi_sq(a65);
@@ -21089,7 +21089,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a77=(a77+a65);
   a60=(a60*a77);
   a73=(a73+a60);
-  a60=6.8671237905457011e-02;
+  a60=6.8671237892660025e-02;
   a77=casadi_sq(a65);
   a77=(a65*a77);
   a77=(a34*a77);
@@ -21098,7 +21098,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a77=(a77+a13);
   a77=(a60*a77);
   a73=(a73+a77);
-  a77=-1.3590809902503928e-02;
+  a77=-1.3590809900422010e-02;
   a13=casadi_sq(a65);
   a13=(a65*a13);
   a65=casadi_sq(a65);
@@ -21107,7 +21107,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a73=(a73+a77);
   a73=(a76?a73:0);
   a76=(!a76);
-  a77=-1.3630325007732258e-01;
+  a77=-1.3630325010000000e-01;
   a13=(a12-a47);
   a77=(a77*a13);
   a60=(a60+a77);
@@ -21123,11 +21123,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a53=(a53+a72);
   a58=(a58?a53:0);
   a75=(a75+a58);
-  a58=7.3764514691754296e-02;
+  a58=7.3764514699526829e-02;
   a58=(a58*a40);
   a58=(a28?a58:0);
   a75=(a75+a58);
-  a58=9.0508981855846077e-02;
+  a58=9.0508981889660056e-02;
   a58=(a58*a56);
   a58=(a51?a58:0);
   a58=(a44?a58:0);
@@ -21136,7 +21136,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a58=(a31?a58:0);
   a75=(a75+a58);
   a58=(a12<a23);
-  a53=-9.6924805419124993e-01;
+  a53=-9.6924805415068460e-01;
   a72=(a58?a53:0);
   a58=(!a58);
   a64=(a12<a27);
@@ -21150,7 +21150,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a63=(a63-a14);
   a63=(a63+a33);
   a53=(a53*a63);
-  a63=-1.1570912046915127e+00;
+  a63=-1.1570912045587338e+00;
   a14=casadi_sq(a20);
   a14=(a20*a14);
   a14=(a34*a14);
@@ -21172,7 +21172,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a21=(a21-a61);
   a21=(a21+a33);
   a63=(a63*a21);
-  a21=-7.9625476604075340e-01;
+  a21=-7.9625476607953405e-01;
   a61=casadi_sq(a20);
   a61=(a20*a61);
   a61=(a34*a61);
@@ -21194,7 +21194,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a73=(a73-a76);
   a73=(a73+a33);
   a21=(a21*a73);
-  a73=-1.1590276392029624e+00;
+  a73=-1.1590276387048710e+00;
   a76=casadi_sq(a20);
   a76=(a20*a76);
   a76=(a34*a76);
@@ -21216,7 +21216,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a60=(a60-a77);
   a60=(a60+a33);
   a73=(a73*a60);
-  a60=-8.3755504762273758e-01;
+  a60=-8.3755504765348510e-01;
   a77=casadi_sq(a20);
   a77=(a20*a77);
   a77=(a34*a77);
@@ -21238,7 +21238,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a13=(a13-a65);
   a13=(a13+a33);
   a60=(a60*a13);
-  a13=-1.6394051423624563e+00;
+  a13=-1.6394051419733484e+00;
   a65=casadi_sq(a20);
   a65=(a20*a65);
   a65=(a34*a65);
@@ -21261,11 +21261,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a53=(a53+a64);
   a58=(a58?a53:0);
   a72=(a72+a58);
-  a58=-2.9260929534385560e-01;
+  a58=-2.9260929546806869e-01;
   a58=(a58*a40);
   a58=(a28?a58:0);
   a72=(a72+a58);
-  a58=-1.9468746872851694e-01;
+  a58=-1.9468746908727907e-01;
   a58=(a58*a56);
   a58=(a51?a58:0);
   a58=(a44?a58:0);
@@ -21720,7 +21720,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a72=(a72*a64);
   a75=(a75+a72);
   a72=(a12<a23);
-  a64=-2.1904609236590421e+01;
+  a64=-2.1904609239999999e+01;
   a21=(a72?a64:0);
   a72=(!a72);
   a60=(a12<a27);
@@ -21734,7 +21734,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a22=(a22-a25);
   a22=(a22+a33);
   a64=(a64*a22);
-  a22=-2.3876717646458786e+01;
+  a22=-2.3876717650000000e+01;
   a25=casadi_sq(a53);
   a25=(a53*a25);
   a25=(a34*a25);
@@ -21756,7 +21756,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a58=(a58-a63);
   a58=(a58+a33);
   a22=(a22*a58);
-  a58=-2.2286850317981049e+01;
+  a58=-2.2286850319999999e+01;
   a63=casadi_sq(a53);
   a63=(a53*a63);
   a63=(a34*a63);
@@ -21778,7 +21778,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a13=(a13-a20);
   a13=(a13+a33);
   a58=(a58*a13);
-  a13=-2.8057734035702175e+01;
+  a13=-2.8057734040000000e+01;
   a20=casadi_sq(a53);
   a20=(a53*a20);
   a20=(a34*a20);
@@ -21800,7 +21800,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a73=(a73-a05);
   a73=(a73+a33);
   a13=(a13*a73);
-  a73=-2.8088120508987096e+01;
+  a73=-2.8088120504999999e+01;
   a05=casadi_sq(a53);
   a05=(a53*a05);
   a05=(a34*a05);
@@ -21822,7 +21822,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a14=(a14-a61);
   a14=(a14+a33);
   a73=(a73*a14);
-  a14=-3.4214024648659766e+01;
+  a14=-3.4214024649999999e+01;
   a61=casadi_sq(a53);
   a61=(a53*a61);
   a61=(a34*a61);
@@ -21845,11 +21845,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a64=(a64+a60);
   a72=(a72?a64:0);
   a21=(a21+a72);
-  a72=-2.0896184221214540e+00;
+  a72=-2.0896184200000008e+00;
   a72=(a72*a40);
   a72=(a28?a72:0);
   a21=(a21+a72);
-  a72=-6.3507459147047740e-01;
+  a72=-6.3507458999999855e-01;
   a72=(a72*a56);
   a72=(a51?a72:0);
   a72=(a44?a72:0);
@@ -21860,7 +21860,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a21=(a21*a55);
   a75=(a75+a21);
   a21=(a12<a23);
-  a55=-1.0301125342209476e+00;
+  a55=-1.0301125339999999e+00;
   a72=(a21?a55:0);
   a21=(!a21);
   a64=(a12<a27);
@@ -21874,7 +21874,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a30=(a30-a60);
   a30=(a30+a33);
   a55=(a55*a30);
-  a30=-1.4137013806552330e+00;
+  a30=-1.4137013810000001e+00;
   a60=casadi_sq(a23);
   a60=(a23*a60);
   a60=(a34*a60);
@@ -21896,7 +21896,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a37=(a37-a23);
   a37=(a37+a33);
   a30=(a30*a37);
-  a37=-1.0114416124778169e+00;
+  a37=-1.0114416122500001e+00;
   a23=casadi_sq(a27);
   a23=(a27*a23);
   a23=(a34*a23);
@@ -21918,7 +21918,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a41=(a41-a27);
   a41=(a41+a33);
   a37=(a37*a41);
-  a41=-1.5894301095798524e+00;
+  a41=-1.5894301099999999e+00;
   a27=casadi_sq(a35);
   a27=(a35*a27);
   a27=(a34*a27);
@@ -21940,7 +21940,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a45=(a45-a35);
   a45=(a45+a33);
   a41=(a41*a45);
-  a45=-1.2546209882230284e+00;
+  a45=-1.2546209885000001e+00;
   a35=casadi_sq(a39);
   a35=(a39*a35);
   a35=(a34*a35);
@@ -21962,7 +21962,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a49=(a49-a43);
   a49=(a49+a33);
   a45=(a45*a49);
-  a49=-1.2113024900730560e+00;
+  a49=-1.2113024900000000e+00;
   a33=casadi_sq(a12);
   a33=(a12*a33);
   a34=(a34*a33);
@@ -21985,11 +21985,11 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a55=(a55+a64);
   a21=(a21?a55:0);
   a72=(a72+a21);
-  a21=-3.1376873031993613e-01;
+  a21=-3.1376873100000013e-01;
   a21=(a21*a40);
   a28=(a28?a21:0);
   a72=(a72+a28);
-  a28=-5.6498579521056413e-02;
+  a28=-5.6498578999999882e-02;
   a28=(a28*a56);
   a51=(a51?a28:0);
   a44=(a44?a51:0);

@@ -70,7 +70,7 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "2466023d2a001feeab22694d735e8a08ce6249a1a6a3bb79a37df4100a70c940";
+    return "efbc7104353819e8b51cd63a3bd951d28862a6d5f498795360a2f438b105efb1";
 }
 
 const char *b747_plant_describe(int *counts)

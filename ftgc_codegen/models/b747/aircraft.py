@@ -159,6 +159,23 @@ def fc_condition(fc: dict[str, Any]) -> dict[str, float]:
     return {"h": h, "V": V, "rho": rho, "M": V / a, "qbar": 0.5 * rho * V**2, "alpha": _v(fc["alpha_deg"]) * DEG}
 
 
+# The derived derivatives are rounded to DERIVED_DIGITS significant digits: NumPy's OpenBLAS picks its kernels by
+# the CPU (DYNAMIC_ARCH), and they round the 2x2 products below differently in the last bit (AMD EPYC against an
+# AVX-512 Intel: 63 of the derivatives), so without it the committed generated C would depend on the machine that
+# generated it and `build --check` would fail on another. CR-2144's tables give 3-4 significant digits. Means are
+# math.fsum's (exactly rounded), not np.mean's, for the same reason.
+DERIVED_DIGITS = 10
+
+
+def _fixed(v: float) -> float:
+    """v rounded to DERIVED_DIGITS significant digits (NaN and inf as they are)."""
+    return float(f"{v:.{DERIVED_DIGITS}g}") if math.isfinite(v) else float(v)
+
+
+def _mean(v: list[float]) -> float:
+    return math.fsum(v) / len(v)
+
+
 def derive_fc(fc: dict[str, Any], geo: dict[str, float], mass: dict[str, float]) -> dict[str, float]:
     """Non-dimensional stability-axis derivatives of one FC from CR-2144 Tables IX-4 and IX-8 (body axes)."""
     L = {k: _v(v) for k, v in fc["long_body"].items()}
@@ -213,7 +230,7 @@ def derive_fc(fc: dict[str, Any], geo: dict[str, float], mass: dict[str, float])
     Dr = np.column_stack([body["p"], body["r"]])
     Drs = R @ Dr @ R.T  # stability-axis moments against stability-axis rates
     out["Cl_p"], out["Cl_r"], out["Cn_p"], out["Cn_r"] = Drs[0, 0], Drs[0, 1], Drs[1, 0], Drs[1, 1]
-    return out
+    return {k: _fixed(float(v)) for k, v in out.items()}  # the same on every CPU (DERIVED_DIGITS)
 
 
 class MachSchedule:
@@ -320,8 +337,8 @@ class B747(Aircraft):
         low = [r for r in res.values() if r["M"] < M_NO_DRAG_RISE]
         for r in low:
             r["k"] = r["CD_a"] / (2 * r["CL"] * r["CL_a"])
-        k_mean = float(np.mean([r["k"] for r in low]))
-        cdp_mean = float(np.mean([r["CD"] - r["k"] * r["CL"] ** 2 for r in low]))
+        k_mean = _mean([r["k"] for r in low])
+        cdp_mean = _mean([r["CD"] - r["k"] * r["CL"] ** 2 for r in low])
         for r in res.values():
             if math.isnan(r["CD"]):
                 r["CD"] = cdp_mean + k_mean * r["CL"] ** 2
@@ -338,7 +355,7 @@ class B747(Aircraft):
         sh = self.shapes
 
         def mean(key: str) -> list[float]:
-            return [float(np.mean([r[key] for r in groups[n]])) for n in nodes]
+            return [_mean([r[key] for r in groups[n]]) for n in nodes]
 
         Mn = mean("M")
         al = mean("alpha")
