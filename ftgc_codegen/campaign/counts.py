@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..errors import FtgcError
+from .criteria import Criteria
 from .spec import Campaign
 
 
@@ -37,13 +38,29 @@ def _metrics(row: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def meets(crit: Criteria, row: dict[str, Any]) -> tuple[bool, bool]:
+    """(met, evaluated) of one stored row: an error row, or one lacking a metric the criterion names, is not
+    evaluated and does not meet it."""
+    if row.get("outcome") == "error":
+        return False, False
+    try:
+        return bool(crit.evaluate(_metrics(row))), True
+    except FtgcError:
+        return False, False
+
+
+def label(c: Campaign, row: dict[str, Any], skip: str | None = None) -> str:
+    """A run named by its swept parameters (``skip``: one to leave out, e.g. the group's)."""
+    return ", ".join(f"{p}={_fmt(row.get(f'p.{p}'))}" for p in c.swept if p != skip) or str(row.get("key", "?"))
+
+
 def _fmt(v: Any) -> str:
     if isinstance(v, float) and v.is_integer():
         return str(int(v))
     return f"{v:.4g}" if isinstance(v, float) else str(v)
 
 
-def _order(v: str) -> tuple[int, float, str]:
+def order(v: str) -> tuple[int, float, str]:
     try:
         return 0, float(v), v
     except ValueError:
@@ -53,28 +70,21 @@ def _order(v: str) -> tuple[int, float, str]:
 def counts(c: Campaign, rows: list[dict[str, Any]]) -> list[Count]:
     """One Count per declared criterion, controller and group (rows as the store returns them)."""
     by = c.report.dispersion_by
-    label_params = [p for p in c.swept if p != by]
     out = []
     for name, crit in c.report.criteria.items():
         for k in c.controllers:
             sub = [r for r in rows if r["controller"] == k.label]
-            groups = sorted({str(r.get(f"p.{by}")) for r in sub}, key=_order) if by else ["all"]
+            groups = sorted({str(r.get(f"p.{by}")) for r in sub}, key=order) if by else ["all"]
             for g in groups:
                 gr = [r for r in sub if not by or str(r.get(f"p.{by}")) == g]
                 cnt = Count(name, k.label, g, len(gr), 0)
                 for r in gr:
-                    bad, ok = r.get("outcome") == "error", False
-                    if not bad:
-                        try:
-                            ok = crit.evaluate(_metrics(r))
-                        except FtgcError:
-                            bad = True
+                    ok, evaluated = meets(crit, r)
                     if ok:
                         cnt.met += 1
                         continue
-                    cnt.unevaluated += bad
-                    lab = ", ".join(f"{p}={_fmt(r.get(f'p.{p}'))}" for p in label_params) or str(r.get("key", "?"))
-                    cnt.missed.append(lab + (" (not evaluated)" if bad else ""))
+                    cnt.unevaluated += not evaluated
+                    cnt.missed.append(label(c, r, by) + ("" if evaluated else " (not evaluated)"))
                 out.append(cnt)
     return out
 

@@ -31,6 +31,10 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--retry-errors", action="store_true",
                    help="run again the runs whose row is an error (e.g. a stale build); their new rows replace them")
     p.add_argument("--report-only", action="store_true", help="rewrite report.md from the stored results; run nothing")
+    p.add_argument("--compare", metavar="OTHER", type=Path,
+                   help="compare the results in --out (A; default out/campaigns/<name>) with those in the folder "
+                        "OTHER (B), run by run: per criterion the runs won and lost and the exact McNemar p; runs "
+                        "nothing")
     p.add_argument("--list", action="store_true", help="list the runs (index, key, parameters) and exit")
     p.add_argument("--rerun", metavar="KEY", help="fly one run alone in this process and write its time series")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -51,7 +55,11 @@ def run(args: argparse.Namespace) -> int:
             raise FtgcError("--workers sizes the LocalCluster; with --scheduler the scheduler's workers are used")
     if args.out is not None and not (args.list or args.rerun):
         check_out_dir(args.out)
+    if args.compare is not None and (args.list or args.rerun or args.report_only):
+        raise FtgcError("--compare runs nothing: it does not go with --list, --rerun or --report-only")
     c = load_campaign(args.file)
+    if args.compare is not None:
+        return _compare(c, args.out or Path("out") / "campaigns" / c.name, args.compare, args.json)
     if args.list:
         try:
             for r in c.runs:
@@ -88,4 +96,26 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {lab}: {d['success']}/{n} success, {d['failure']} failure, {d['error']} error")
     if s.report:
         print(f"wrote {out / 'results.parquet'}, {s.report}")
+    return 0
+
+
+def _compare(c, folder_a: Path, folder_b: Path, as_json: bool) -> int:
+    from ..campaign.compare import compare, markdown
+    from ..campaign.store import ResultStore
+
+    rows = []
+    for f in (folder_a, folder_b):
+        if not f.is_dir():
+            raise FtgcError(f"--compare: {f} is not a folder (a campaign's --out)")
+        r = ResultStore(f).read()
+        if not r:
+            raise FtgcError(f"--compare: no results in {f} (results.parquet or parts/)")
+        rows.append(r)
+    if as_json:
+        print(json.dumps([{"criterion": x.criterion, "controller": x.controller, "group": x.group,
+                           "runs": x.pairs, "a": x.met_a,
+                           "b": x.met_b, "won": x.won, "lost": x.lost, "p": x.p} for x in compare(c, *rows)],
+                         indent=2))
+    else:
+        print("\n".join(markdown(c, rows[0], rows[1], str(folder_a), str(folder_b))))
     return 0
