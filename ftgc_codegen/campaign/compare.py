@@ -14,7 +14,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from .counts import label, meets, order
+from .counts import label, meets
+from .groups import by_group
 from .spec import Campaign
 
 
@@ -68,12 +69,9 @@ def compare(c: Campaign, rows_a: list[dict[str, Any]], rows_b: list[dict[str, An
     for name, crit in crits.items():
         for k in c.controllers:
             sub = [(ra, rb) for ra, rb in pairs if ra.get("controller") == k.label]
-            groups = sorted({str(ra.get(f"p.{by}")) for ra, _ in sub}, key=order) if by else ["all"]
-            for g in groups:
+            for g, gr in by_group(sub, by, lambda p: p[0]):
                 cmp = Comparison(name, k.label, g, 0, 0, 0)
-                for ra, rb in sub:
-                    if by and str(ra.get(f"p.{by}")) != g:
-                        continue
+                for ra, rb in gr:
                     cmp.pairs += 1
                     a, b = meets(crit, ra)[0], meets(crit, rb)[0]
                     cmp.met_a += a

@@ -16,6 +16,7 @@ from typing import Any
 
 from ..errors import FtgcError
 from .criteria import Criteria
+from .groups import by_group
 from .spec import Campaign
 
 
@@ -60,13 +61,6 @@ def _fmt(v: Any) -> str:
     return f"{v:.4g}" if isinstance(v, float) else str(v)
 
 
-def order(v: str) -> tuple[int, float, str]:
-    try:
-        return 0, float(v), v
-    except ValueError:
-        return 1, 0.0, v
-
-
 def counts(c: Campaign, rows: list[dict[str, Any]]) -> list[Count]:
     """One Count per declared criterion, controller and group (rows as the store returns them)."""
     by = c.report.dispersion_by
@@ -74,9 +68,7 @@ def counts(c: Campaign, rows: list[dict[str, Any]]) -> list[Count]:
     for name, crit in c.report.criteria.items():
         for k in c.controllers:
             sub = [r for r in rows if r["controller"] == k.label]
-            groups = sorted({str(r.get(f"p.{by}")) for r in sub}, key=order) if by else ["all"]
-            for g in groups:
-                gr = [r for r in sub if not by or str(r.get(f"p.{by}")) == g]
+            for g, gr in by_group(sub, by):
                 cnt = Count(name, k.label, g, len(gr), 0)
                 for r in gr:
                     ok, evaluated = meets(crit, r)

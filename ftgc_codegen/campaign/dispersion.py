@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from .groups import by_group
 from .spec import Campaign
 
 
@@ -85,13 +86,6 @@ def _median(v: list[float]) -> float:
     return s[k] if len(s) % 2 else 0.5 * (s[k - 1] + s[k])
 
 
-def _order(v: str) -> tuple[int, float, str]:
-    try:
-        return 0, float(v), v
-    except ValueError:
-        return 1, 0.0, v
-
-
 def dispersions(c: Campaign, rows: list[dict[str, Any]]) -> list[Dispersion]:
     """One Dispersion per declared metric, controller and group (rows as the store returns them)."""
     by = c.report.dispersion_by
@@ -99,9 +93,7 @@ def dispersions(c: Campaign, rows: list[dict[str, Any]]) -> list[Dispersion]:
     for metric, (lo, hi) in c.report.dispersion.items():
         for k in c.controllers:
             sub = [r for r in rows if r["controller"] == k.label]
-            groups = sorted({str(r.get(f"p.{by}")) for r in sub}, key=_order) if by else ["all"]
-            for g in groups:
-                gr = [r for r in sub if not by or str(r.get(f"p.{by}")) == g]
+            for g, gr in by_group(sub, by):
                 vals = []
                 for r in gr:
                     v = r.get(f"m.{metric}")
