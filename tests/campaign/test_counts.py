@@ -73,7 +73,8 @@ def test_without_criteria_the_report_has_no_section(tmp_path: Path) -> None:
     assert c.report.criteria == {} and markdown(c, [_row(1.0, 1.0)]) == []
 
 
-@pytest.mark.parametrize("name", ["b747_landing_turbulence.toml", "b747_landing_turbulence_seeds_20_59.toml"])
+@pytest.mark.parametrize("name", ["b747_landing_turbulence.toml", "b747_landing_turbulence_seeds_20_59.toml",
+                                  "b747_landing_turbulence_seeds_60_99.toml"])
 def test_the_landing_campaigns_count_item_5_and_its_parts(name: str) -> None:
     """Item 5: in the zone, sink <= 2 m/s, lateral <= 5 m and no sustained surface oscillation, each part alone too;
     a run that misses one part misses item 5."""
@@ -93,12 +94,22 @@ def test_the_landing_campaigns_count_item_5_and_its_parts(name: str) -> None:
 
 
 def test_the_extra_landing_seeds_are_not_the_issues() -> None:
-    """Designs chosen on seeds 20-59 are judged on the issue's 0-19: the two files share no run."""
-    a = load_campaign(CAMPAIGNS / "b747_landing_turbulence.toml")
-    b = load_campaign(CAMPAIGNS / "b747_landing_turbulence_seeds_20_59.toml")
-    sa = {r.kwargs["disturbances"]["seed"] for r in a.runs}
-    sb = {r.kwargs["disturbances"]["seed"] for r in b.runs}
-    assert sa == set(range(20)) and sb == set(range(20, 60))
-    assert {r.kwargs["disturbances"]["turbulence"] for r in b.runs} == {"moderate"}
-    assert a.success.text == b.success.text and a.report.criteria.keys() == b.report.criteria.keys()
-    assert {k: v.text for k, v in a.report.criteria.items()} == {k: v.text for k, v in b.report.criteria.items()}
+    """Designs chosen on seeds 20-59 are judged on the issue's 0-19 and the held-out 60-99: the files share no
+    run, and they fly the same landing with the same criteria."""
+    files = ("b747_landing_turbulence.toml", "b747_landing_turbulence_seeds_20_59.toml",
+             "b747_landing_turbulence_seeds_60_99.toml")
+    a, *others = (load_campaign(CAMPAIGNS / n) for n in files)
+    seeds = [{r.kwargs["disturbances"]["seed"] for r in c.runs} for c in (a, *others)]
+    assert seeds == [set(range(20)), set(range(20, 60)), set(range(60, 100))]
+    for b in others:
+        assert {r.kwargs["disturbances"]["turbulence"] for r in b.runs} == {"moderate"}
+        assert a.success.text == b.success.text and a.report.criteria.keys() == b.report.criteria.keys()
+        assert {k: v.text for k, v in a.report.criteria.items()} == {k: v.text for k, v in b.report.criteria.items()}
+        assert {r.damage for r in b.runs} == {r.damage for r in a.runs}
+        assert {_but_seed(r) for r in b.runs} == {_but_seed(r) for r in a.runs
+                                                   if r.kwargs["disturbances"]["turbulence"] == "moderate"}
+
+
+def _but_seed(run) -> str:
+    """A run's disturbances without the turbulence seed, as text (comparable across campaign files)."""
+    return repr(sorted((k, v) for k, v in run.kwargs["disturbances"].items() if k != "seed"))

@@ -46,6 +46,7 @@ def test_turbulent_landing_campaigns_fly_the_seeds_damage() -> None:
     from ftgc_codegen.models.b747.scenarios.landing import AIR_DATA_RAW_BELOW_M, APPROACH_DAMAGE
 
     for name in ("b747_landing_turbulence.toml", "b747_landing_turbulence_seeds_20_59.toml",
+                 "b747_landing_turbulence_seeds_60_99.toml",
                  "b747_landing_air_data.toml", "b747_landing_flare_air_data.toml"):
         c = load_campaign(CAMPAIGNS / name)
         assert {r.damage for r in c.runs} == {APPROACH_DAMAGE}, name
