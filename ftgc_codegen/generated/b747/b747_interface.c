@@ -62,6 +62,7 @@ const char *const b747_input_names[B747_N_IN] = {
     "wind_n_est",
     "wind_e_est",
     "wind_d_est",
+    "gs_lift_ff_share",
 };
 
 const char *const b747_input_units[B747_N_IN] = {
@@ -121,6 +122,7 @@ const char *const b747_input_units[B747_N_IN] = {
     "m/s",
     "m/s",
     "m/s",
+    "1",
 };
 
 const double b747_input_defaults[B747_N_IN] = {
@@ -166,6 +168,7 @@ const double b747_input_defaults[B747_N_IN] = {
     0.0,
     0.0,
     NAN,
+    0.0,
     0.0,
     0.0,
     0.0,
@@ -234,6 +237,7 @@ const int b747_input_required_when[B747_N_IN] = {
     40,
     40,
     40,
+    -1,
     -1,
     -1,
     -1,

@@ -70,7 +70,7 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "efbc7104353819e8b51cd63a3bd951d28862a6d5f498795360a2f438b105efb1";
+    return "bdea37de1a21b0e389fbdf8b29e8f21b26edce04fb0c09057472d375915bdc23";
 }
 
 const char *b747_plant_describe(int *counts)

@@ -428,7 +428,8 @@ INPUTS = ["Vt", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "xe", "ye
           "gs_tau_flare", "gs_speed", "gs_t0", "gs_damaged_target", "gs_flare_sink_gain",
           # the wind (north, east, down) as INS and air data measure it: the guidance and the flight-path loop fly
           # the ground-referenced path (0: still air)
-          "wind_n_est", "wind_e_est", "wind_d_est"]
+          "wind_n_est", "wind_e_est", "wind_d_est",
+          "gs_lift_ff_share"]  # the lift feed-forward's share on the final (LIFT_FF_ALPHA_RAD; 0: none)
 
 # ZEM guidance gains for the B747 (the seed gives N, t_go only for the UAV, Table 4.2). The time constants are
 # those of the closed flight-path and speed loops (measured on the fpa doublet); N and t_go set how hard the
@@ -436,6 +437,21 @@ INPUTS = ["Vt", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "xe", "ye
 GUIDANCE_GAINS = dict(N=2.0, tgo=15.0, tau_v=5.0, tau_gamma=6.0, tau_chi=8.0)
 GUIDANCE_TGO_FLARE = 15.0  # t_go near the ground (equal to t_go: the flare is sized for the loops instead)
 GUIDANCE_LIMITS = dict(v_min=65.0, v_max=180.0, gamma_max=8.0 * DEG, dchi_max=20.0 * DEG)
+
+
+# Lift feed-forward on the final (issue "Airworthy flight" item 5). The turbulent final's hard touchdowns began
+# above the flare: a headwind gust raises the airspeed, the path loop lowers alpha to hold gamma, the gust drops
+# away and the lift goes with it (seed 9: 77 -> 69 m/s at 50-30 m, sink 4 -> 8 m/s into the flare); the path loop
+# (gamma ~0.2 rad/s) sees it only once gamma has moved. So the alpha command also gets a share (the controller
+# input gs_lift_ff_share; the landing's: scenarios/landing.py LANDING_LIFT_FF_SHARE) of the alpha that holds the
+# lift against the airspeed error, 2 (alpha - alpha_0) (V_c - Vt) / V_c with alpha - alpha_0 = CL / CL_a of
+# CR-2144 FC1 (the landing configuration: 17.4 deg), faded in from flaps 25 to 30.
+LIFT_FF_ALPHA_RAD = AC.config_derivatives["FC1"]["CL"] / AC.config_derivatives["FC1"]["CL_a"]
+
+
+def _lift_ff_weight(flaps: ca.SX) -> ca.SX:
+    """0 up to flaps 25, linear to 1 at flaps 30 (the landing configuration, where FC1's lift slope holds)."""
+    return ca.fmin(1.0, ca.fmax(0.0, (flaps - 25.0) / 5.0))
 
 
 def controller(loops: dict[str, Loop], dt: float = 0.02) -> Controller:
@@ -512,8 +528,13 @@ def controller(loops: dict[str, Loop], dt: float = 0.02) -> Controller:
     # half elevator), longer than a flare can wait for a gust's sink-rate error; this path acts on it at once.
     # Continuous at the entry (there h'_flare is the slope's sink rate) and clamped to the path loop's alpha range.
     d_alpha = mg * ca.if_else(in_flare, i["gs_flare_sink_gain"] * (hdot_flare + v_ned[2]), 0.0)
+    # Lift feed-forward on the final (LIFT_FF_ALPHA_RAD): in the landing configuration the alpha command also gets
+    # the alpha change that holds the lift at the measured airspeed, linearised at FC1 (eq. 2.39: L ~ V^2 CL_a
+    # (alpha - alpha_0)), gs_lift_ff_share * 2 (alpha - alpha_0)_FC1 (V_c - Vt) / V_c; 0 clean.
+    d_alpha_v = mg * _lift_ff_weight(i["flaps_applied"]) * i["gs_lift_ff_share"] * 2.0 * LIFT_FF_ALPHA_RAD \
+        * (V_c - i["Vt"]) / V_c
     lo, hi = (float(v) for v in (loops["path"].u_lo[0], loops["path"].u_hi[0]))
-    alpha_ref = ca.fmin(ca.fmax(path.u[0] + d_alpha, lo), hi)
+    alpha_ref = ca.fmin(ca.fmax(path.u[0] + d_alpha + d_alpha_v, lo), hi)
     outer_cmd = (alpha_ref, 0.0, path.u[1])  # beta command 0: coordinated flight (seed §4.4.2)
     outer = Stage(loops["outer"], x=ca.vertcat(i["alpha"], i["beta"], mu), antiwindup=OUTER_ANTIWINDUP,
                   ref=ca.vertcat(*[c for n, c in zip(("alpha", "beta", "mu"), outer_cmd) if n in OUTER_TRACK]),

@@ -93,6 +93,10 @@ SIGNALS = Declarations(
         par("gs_flare_sink_gain", "rad*s/m", "flare sink-rate path: in the flare the alpha command also gets this "
             "times (the flare's climb rate - the inertial climb rate), and near the ground the flight-path "
             "integral's weight fades with the height (model.int_gamma_scale); 0: none", default=0.0, group=_GS),
+        par("gs_lift_ff_share", "1", "lift feed-forward on the final: with the flaps at 25-30 the alpha command "
+            "also gets this share of the alpha that holds the lift at the measured airspeed, 2 (alpha - alpha_0) "
+            "(V_cmd - Vt) / V_cmd with CR-2144 FC1's alpha - alpha_0 (model.LIFT_FF_ALPHA_RAD); 0: none", default=0.0,
+            group=_GS),
     ],
     controller_outputs=[
         out("throttle", "1", "throttle command: " + _ENGINE),

@@ -241,18 +241,25 @@ register(Scenario("b747-approach", "B747 from 3000 m down a -4 deg glide slope w
 V_APP = 221.0 * 0.3048 * math.sqrt(636636.0 / 564032.0)
 LANDING_GAMMA_DEG = -3.0
 # Flare (issue 17, designed by Monte-Carlo on the turbulent-landing campaign's seeds 0-7 with 15 kt crosswind and
-# 0.1 s actuator lag, checked on seeds 8-19; figures in the closing note): the exponential flare from h_flare = 30.5 m
-# with tau 10 s toward 0.7 m/s at h = 0, and the flare's sink-rate path (model.py, gs_flare_sink_gain) at
-# 0.25 deg of alpha per m/s of sink-rate error. Without the path (gain 0) the touchdown is the flight-path loop's
+# 0.1 s actuator lag, checked on seeds 8-19; figures in the closing note): the exponential flare with tau 10 s
+# toward the touchdown sink target at h = 0 (below), and the flare's sink-rate path (model.py, gs_flare_sink_gain)
+# at 0.25 deg of alpha per m/s of sink-rate error. Without the path (gain 0) the touchdown is the flight-path loop's
 # (~3 s from a gamma command to the sink rate): 4 of 20 moderate-turbulence runs met zone, sink and lateral together
 # (10 with it), 8 of 20 light ones (13); it costs the calm touchdown 0.9 -> 1.4 m/s. Gains of 0.5-1.0 made the
 # flare oscillate (alpha command swinging to its 12 deg limit with a ~5 s period).
 LANDING_FLARE_TAU_S = 10.0
-LANDING_TOUCHDOWN_SINK_MPS = 0.7
+# The lift feed-forward on the final (model.py, LIFT_FF_ALPHA_RAD) at half the alpha that would hold the lift: all
+# of it holds the lift through the flare's own deceleration as well and floats (design seeds 20-59, in the flare
+# only: zone 32 -> 23 of 40 at the full share, 23 at half with the 0.7 m/s target). With it the touchdown sink
+# target is 1.0 m/s (0.7 before; h_flare 30.5 -> 27.5 m), which shortens the flare: at 0.7 the final's
+# feed-forward floated (zone 26 of 40). Without the feed-forward 1.0 alone lands the still air at 1.42 m/s.
+# Campaign figures (100 moderate seeds, against both unchanged): the closing note.
+LANDING_LIFT_FF_SHARE = 0.5
+LANDING_TOUCHDOWN_SINK_MPS = 1.0
 LANDING_FLARE_SINK_GAIN = 0.25 * math.pi / 180.0  # rad of alpha per m/s
 LANDING = dict(gs_x0=0.0, gs_y0=0.0, gs_h0=ALT0, gs_heading=0.0, gs_gamma_deg=LANDING_GAMMA_DEG,
                gs_h_flare=flare_height(V_APP, LANDING_GAMMA_DEG, LANDING_FLARE_TAU_S, LANDING_TOUCHDOWN_SINK_MPS),
-               gs_flare_sink_gain=LANDING_FLARE_SINK_GAIN,
+               gs_flare_sink_gain=LANDING_FLARE_SINK_GAIN, gs_lift_ff_share=LANDING_LIFT_FF_SHARE,
                gs_tau_flare=LANDING_FLARE_TAU_S, gs_speed=V0, gs_t0=0.0)
 # Speed schedule along the path (the virtual target's airspeed): 150 m/s down to H_DECEL_END, then V_APP, a
 # stabilised approach from there on.
