@@ -7,6 +7,15 @@ from pathlib import Path
 import pytest
 
 CAMPAIGNS = Path(__file__).resolve().parents[2] / "campaigns"
+# the [campaign] table of the small test campaigns (the seed's approach, 35 s, success: no Riccati fallback); ends
+# inside [campaign], so a test can add sampling keys before its own tables
+APPROACH_HEAD = """
+[campaign]
+name = "t"
+scenario = "b747-approach"
+duration_s = 35.0
+success = "riccati_fallbacks == 0"
+"""
 
 
 @pytest.fixture(scope="module")

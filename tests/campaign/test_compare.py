@@ -15,15 +15,9 @@ from ftgc_codegen.campaign.store import ResultStore
 from ftgc_codegen.cli import main
 from ftgc_codegen.errors import FtgcError
 
-from .conftest import write
+from .conftest import APPROACH_HEAD, write
 
-FILE = """
-[campaign]
-name = "t"
-scenario = "b747-approach"
-duration_s = 35.0
-success = "riccati_fallbacks == 0"
-[parameters]
+FILE = APPROACH_HEAD + """[parameters]
 aileron = [1.0, 0.8, 0.6]
 thrust = [1.0, 0.5]
 [report]

@@ -11,15 +11,9 @@ from ftgc_codegen.campaign import load_campaign
 from ftgc_codegen.campaign.adapter import CampaignError
 from ftgc_codegen.campaign.counts import counts, markdown
 
-from .conftest import CAMPAIGNS, write
+from .conftest import APPROACH_HEAD, CAMPAIGNS, write
 
-HEAD = """
-[campaign]
-name = "t"
-scenario = "b747-approach"
-duration_s = 35.0
-success = "riccati_fallbacks == 0"
-[parameters]
+HEAD = APPROACH_HEAD + """[parameters]
 aileron = [1.0, 0.8]
 thrust = [1.0, 0.5]
 [report]

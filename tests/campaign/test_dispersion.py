@@ -12,7 +12,7 @@ from scipy.stats import norm
 from ftgc_codegen.campaign import load_campaign
 from ftgc_codegen.campaign.dispersion import dispersions, markdown, normal_outside, sd_for_all_inside
 
-from .conftest import CAMPAIGNS, write
+from .conftest import APPROACH_HEAD, CAMPAIGNS, write
 
 
 @pytest.mark.parametrize("mean, sd, lo, hi", [(0.0, 1.0, -1.0, 1.0), (1.7, 8.85, -5.0, 5.0),
@@ -79,13 +79,7 @@ def test_the_table_counts_what_the_rows_hold(tmp_path: Path) -> None:
 
 
 def test_campaigns_without_a_dispersion_table_report_none(tmp_path: Path) -> None:
-    c = load_campaign(write(tmp_path, """
-[campaign]
-name = "t"
-scenario = "b747-approach"
-duration_s = 35.0
-success = "riccati_fallbacks == 0"
-[parameters]
+    c = load_campaign(write(tmp_path, APPROACH_HEAD + """[parameters]
 aileron = [1.0, 0.8]
 """))
     assert c.report.dispersion == {} and markdown(c, _rows({"all": [1.0, 2.0]}, "x")) == []

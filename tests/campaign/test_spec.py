@@ -9,15 +9,9 @@ import pytest
 from ftgc_codegen.campaign import CampaignError, load_campaign
 from ftgc_codegen.cli import main
 
-from .conftest import CAMPAIGNS, write
+from .conftest import APPROACH_HEAD, CAMPAIGNS, write
 
-HEAD = """
-[campaign]
-name = "t"
-scenario = "b747-approach"
-duration_s = 35.0
-success = "riccati_fallbacks == 0"
-"""
+HEAD = APPROACH_HEAD
 
 
 def test_b747_grid_has_400_runs() -> None:
