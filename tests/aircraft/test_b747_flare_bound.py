@@ -48,7 +48,7 @@ def test_nose_up_elevator_first_sinks_the_aircraft(ac, tr, plant_ready):
     ie = list(ac.input_names).index("elevator")
     cmd = u.copy()
     cmd[ie] = ac.inputs[ie].lo  # the plant's own rate limit ramps it: the input elevator_climb_response flies
-    dt, rate0, out = 0.005, F.linear_climb_rate(ac, tr), {}
+    dt, rate0, out = 0.005, F.trim_climb_rate(ac, tr), {}
     for k in range(int(1.0 / dt)):
         x = plant.step(k * dt, cmd, dt)
         for T in (0.5, 1.0):
@@ -97,7 +97,7 @@ def test_floor_regulator_flown_on_the_plant(ac, plant_ready):
         plant.environment = env
         plant.reset(x0, u0)
         plant.step(0.0, u0, dt)
-        plant.x = F._in_the_air(plant.x, x0, plant.wind_at_state)
+        plant.x = F.in_the_air(plant.x, x0, plant.wind_at_state)
         de, u = 0.0, u0.copy()
         for k in range(1, int(40.0 / dt)):
             x, w, ts = plant.x, plant.wind_at_state, turb.state

@@ -132,7 +132,7 @@ def gust_window_spread(tr: Any, window_s: float, level: str = "moderate", runs: 
     u0 = np.array(tr.u, dtype=float)
     x0 = np.array(tr.x, dtype=float)
     steps = int(round(window_s / dt))
-    x0[H_DOT] = -float(linear_climb_rate(plant.aircraft, tr)) * steps * dt  # the wheels at h = 0 at the end
+    x0[H_DOT] = -float(trim_climb_rate(plant.aircraft, tr)) * steps * dt  # the wheels at h = 0 at the end
     dhd = np.empty(runs)
     for r in range(runs):
         plant.environment = spec_from_mapping({"turbulence": level, "seed": first_seed + r}).build(
@@ -143,7 +143,7 @@ def gust_window_spread(tr: Any, window_s: float, level: str = "moderate", runs: 
         # ~0.04 s near the ground, the offset stays): instead the window starts with the trim's velocity over the
         # ground and the air-relative state the gust makes of it (alpha off by the gust, the lift not yet moved).
         plant.step(0.0, u0, dt)
-        plant.x = _in_the_air(plant.x, x0, plant.wind_at_state)
+        plant.x = in_the_air(plant.x, x0, plant.wind_at_state)
         start = inertial_climb_rate(plant.x, plant.wind_at_state)
         for k in range(1, steps + 1):
             plant.step(k * dt, u0, dt)
@@ -151,7 +151,7 @@ def gust_window_spread(tr: Any, window_s: float, level: str = "moderate", runs: 
     return {"mean_mps": float(dhd.mean()), "sigma_mps": float(dhd.std(ddof=1)), "runs": float(runs)}
 
 
-def _in_the_air(x: np.ndarray, x_trim: np.ndarray, wind_ned: np.ndarray) -> np.ndarray:
+def in_the_air(x: np.ndarray, x_trim: np.ndarray, wind_ned: np.ndarray) -> np.ndarray:
     """x with the air-relative Vt, alpha, beta of x_trim's still-air velocity over the ground flown in the wind."""
     from ftgc_codegen.environment.bundle import air_velocity_body, dcm_body_from_ned
 
@@ -173,7 +173,7 @@ def inertial_climb_rate(x: np.ndarray, wind_ned: np.ndarray) -> float:
     return -float(v[2])
 
 
-def linear_climb_rate(ac: Any, tr: Any) -> float:
+def trim_climb_rate(ac: Any, tr: Any) -> float:
     """The trim's climb rate [m/s] (negative: sinking), from the dynamics at the trim."""
     from ftgc_codegen.aircraft.rigid_body import dynamics
 
