@@ -42,6 +42,7 @@ UNITS: dict[str, dict[str, float]] = {
     "rad/s^2": {"rad": 1, "s": -2},
     "rad*s": {"rad": 1, "s": 1},
     "rad*s/m": {"rad": 1, "s": 1, "m": -1},
+    "rad/m": {"rad": 1, "m": -1},
     "1/rad": {"rad": -1},
     "1/s": {"s": -1},
 }

@@ -3,7 +3,7 @@
  *
  * Usage: b747_ws ws; b747_init(&ws); then each control period (dt = 0.02 s)
  *   status = b747_step(&ws, in, out);
- * in  = [Vt, alpha, beta, phi, theta, psi, p, q, r, xe, ye, h, throttle_applied, elevator_applied, aileron_applied, rudder_applied, flaps_applied, gear_applied, speedbrake_applied, est_lam_elevator_in, est_lam_elevator_out, est_lam_aileron, est_lam_rudder, est_k_thrust_1, est_k_thrust_2, est_k_thrust_3, est_k_thrust_4, est_k_aero, throttle_trim, alpha_trim, elevator_trim, aileron_trim, rudder_trim, V_cmd, gamma_cmd, chi_cmd, mode_rates, p_cmd, q_cmd, r_cmd, mode_guidance, t, gs_x0, gs_y0, gs_h0, gs_heading, gs_gamma_deg, gs_h_flare, gs_tau_flare, gs_speed, gs_t0, gs_damaged_target, gs_flare_sink_gain, wind_n_est, wind_e_est, wind_d_est, gs_lift_ff_share, gs_capture_length]  (58 doubles)
+ * in  = [Vt, alpha, beta, phi, theta, psi, p, q, r, xe, ye, h, throttle_applied, elevator_applied, aileron_applied, rudder_applied, flaps_applied, gear_applied, speedbrake_applied, est_lam_elevator_in, est_lam_elevator_out, est_lam_aileron, est_lam_rudder, est_k_thrust_1, est_k_thrust_2, est_k_thrust_3, est_k_thrust_4, est_k_aero, throttle_trim, alpha_trim, elevator_trim, aileron_trim, rudder_trim, V_cmd, gamma_cmd, chi_cmd, mode_rates, p_cmd, q_cmd, r_cmd, mode_guidance, t, gs_x0, gs_y0, gs_h0, gs_heading, gs_gamma_deg, gs_h_flare, gs_tau_flare, gs_speed, gs_t0, gs_damaged_target, gs_flare_sink_gain, wind_n_est, wind_e_est, wind_d_est, gs_lift_ff_share, gs_capture_length, gs_flare_law, gs_flare_k_alpha, gs_flare_k_theta, gs_flare_k_q, gs_flare_k_elevator, gs_flare_k_int, gs_flare_z_alpha, gs_flare_alpha_max]  (66 doubles)
  * out = [throttle, elevator, aileron, rudder, alpha_cmd, mu_cmd, p_cmd_out, q_cmd_out, r_cmd_out, V_cmd_out, gamma_cmd_out, chi_cmd_out, gs_above_m, gs_right_m, telemetry]  (14 + 32 doubles)
  * telemetry per loop: status, iterations, residual, fallbacks, saturated channels, cold start, rate-limited
  * channels, position-limited channels.
@@ -24,12 +24,12 @@
 extern "C" {
 #endif
 
-#define B747_N_IN 58
+#define B747_N_IN 66
 #define B747_N_OUT 14
 #define B747_N_TEL 32
 #define B747_N_STAGES 4
 #define B747_N_TEL_LOOP 8
-#define B747_SOURCE_HASH "1d27e1b311fce468a229fa2e644684f689406d1bca9cdd3ee7f1ee69267b5689"
+#define B747_SOURCE_HASH "3fe91b37a63b2b9d819c2b31c1d11c12513e7fe24dbe09d18724bc533c68740a"
 
 /* loop "speed": augmented state [int_Vt, Vt, throttle], inputs [throttle] */
 typedef struct {
@@ -86,7 +86,7 @@ typedef struct {
     b747_inner_mem s3;
     double stage_u[9];   /* outputs of all loops, in stage order (inputs to later stages) */
     double stage_K[64];   /* last valid gains of all loops (each m x n_aug, column-major) */
-    double xc[1], xc_dot[1];   /* controller states */
+    double xc[9], xc_dot[9];   /* controller states: flare_alpha0, flare_theta0, flare_elevator0, flare_hdot0, flare_int, flare_time, flare_h_off, flare_cmd, flare_vg0 */
     double last_out[14];   /* outputs of the last good step (held on non-finite inputs) */
     double dt;
     long steps;
@@ -108,17 +108,17 @@ int b747_n_in(void);
 /* Outputs and telemetry values: out holds n_out() + n_tel() doubles. */
 int b747_n_out(void);
 int b747_n_tel(void);
-/* Controller states (n = 0): read into / write from xc (e.g. adaptive gains); returns n. */
+/* Controller states (n = 9): read into / write from xc (e.g. adaptive gains); returns n. */
 int b747_states(const b747_ws *ws, double *xc);
 int b747_set_states(b747_ws *ws, const double *xc);
-/* The dynamic state (n = 18): per loop its integral states and previous outputs, then x_c; returns n. */
+/* The dynamic state (n = 27): per loop its integral states and previous outputs, then x_c; returns n. */
 int b747_n_dyn(void);
 int b747_get_dyn(const b747_ws *ws, double *z);
 int b747_set_dyn(b747_ws *ws, const double *z);
 
 /* Self-description for the loader: the hash of manifest.json's "layout" this controller was generated with, and
  * its counts (fills B747_N_DESCRIBE ints: inputs, outputs, telemetry, controller states, loops). */
-#define B747_LAYOUT_HASH "c6cc9fc75af854c119d1779e94c6d21b3180547b1c376939d38cd26863ca29d0"
+#define B747_LAYOUT_HASH "1ec118c3103dd42af19f0e91c2a56154cc673c7ddfb74a2b827e813ee8feb095"
 #define B747_N_DESCRIBE 5
 const char *b747_describe(int *counts);
 

@@ -569,8 +569,10 @@ done:
 
 void b747_init(b747_ws *ws)
 {
+    static const double xc0[9] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
     memset(ws, 0, sizeof(*ws));
     ws->dt = 0.02;
+    memcpy(ws->xc, xc0, sizeof(xc0));
 
     b747_speed_care_init(&ws->s0.care);
     b747_path_care_init(&ws->s1.care);
@@ -583,7 +585,7 @@ int b747_step(b747_ws *ws, const double *in, double *out)
     double *tel = out + 14;
     int st;
     int worst = FTGC_OK_COLD;
-    if (!finite_vec(in, 58)) {
+    if (!finite_vec(in, 66)) {
         /* a non-finite input anywhere: hold every output of the last good step, count a fallback per loop */
         memcpy(out, ws->last_out, sizeof(double) * 14);
         ws->s0.care.fallbacks += 1;
@@ -628,6 +630,16 @@ int b747_step(b747_ws *ws, const double *in, double *out)
     ws->res[0] = out;
     if (b747_output(ws->arg, ws->res, ws->iw, ws->w, 0) != 0 || !finite_vec(out, 14)) {
         memset(out, 0, sizeof(double) * 14);
+        worst = FTGC_ERR_NONFINITE;
+    }
+    /* controller states: forward Euler; a non-finite rate leaves them unchanged */
+    ws->res[0] = ws->xc_dot;
+    if (b747_xc_rate(ws->arg, ws->res, ws->iw, ws->w, 0) == 0 && finite_vec(ws->xc_dot, 9)) {
+        int i;
+        for (i = 0; i < 9; ++i) {
+            ws->xc[i] += ws->dt * ws->xc_dot[i];
+        }
+    } else {
         worst = FTGC_ERR_NONFINITE;
     }
 
@@ -687,14 +699,14 @@ int b747_n_in(void)
 
 int b747_states(const b747_ws *ws, double *xc)
 {
-    memcpy(xc, ws->xc, sizeof(double) * 1);
-    return 0;
+    memcpy(xc, ws->xc, sizeof(double) * 9);
+    return 9;
 }
 
 int b747_set_states(b747_ws *ws, const double *xc)
 {
-    memcpy(ws->xc, xc, sizeof(double) * 1);
-    return 0;
+    memcpy(ws->xc, xc, sizeof(double) * 9);
+    return 9;
 }
 
 int b747_n_out(void)
@@ -712,7 +724,7 @@ int b747_n_tel(void)
  * states x_c. For saving/restoring a run and for linearising the closed loop. */
 int b747_n_dyn(void)
 {
-    return 18;
+    return 27;
 }
 
 int b747_get_dyn(const b747_ws *ws, double *z)
@@ -734,6 +746,8 @@ int b747_get_dyn(const b747_ws *ws, double *z)
     k += 3;
     memcpy(z + k, ws->s3.u_prev, sizeof(double) * 3);
     k += 3;
+    memcpy(z + k, ws->xc, sizeof(double) * 9);
+    k += 9;
     return k;
 }
 
@@ -766,6 +780,8 @@ int b747_set_dyn(b747_ws *ws, const double *z)
     memcpy(ws->s3.u, z + k, sizeof(double) * 3);
     memcpy(ws->stage_u + 6, z + k, sizeof(double) * 3);
     k += 3;
+    memcpy(ws->xc, z + k, sizeof(double) * 9);
+    k += 9;
     if (ws->steps < 1) {
         ws->steps = 1;
     }
@@ -777,7 +793,7 @@ const char *b747_describe(int *counts)
     counts[0] = B747_N_IN;
     counts[1] = B747_N_OUT;
     counts[2] = B747_N_TEL;
-    counts[3] = 0;
+    counts[3] = 9;
     counts[4] = B747_N_STAGES;
     return B747_LAYOUT_HASH;
 }

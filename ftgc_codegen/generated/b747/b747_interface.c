@@ -64,6 +64,14 @@ const char *const b747_input_names[B747_N_IN] = {
     "wind_d_est",
     "gs_lift_ff_share",
     "gs_capture_length",
+    "gs_flare_law",
+    "gs_flare_k_alpha",
+    "gs_flare_k_theta",
+    "gs_flare_k_q",
+    "gs_flare_k_elevator",
+    "gs_flare_k_int",
+    "gs_flare_z_alpha",
+    "gs_flare_alpha_max",
 };
 
 const char *const b747_input_units[B747_N_IN] = {
@@ -125,6 +133,14 @@ const char *const b747_input_units[B747_N_IN] = {
     "m/s",
     "1",
     "m",
+    "1",
+    "1",
+    "1",
+    "s",
+    "1",
+    "rad/m",
+    "m/s^2",
+    "rad",
 };
 
 const double b747_input_defaults[B747_N_IN] = {
@@ -186,6 +202,14 @@ const double b747_input_defaults[B747_N_IN] = {
     0.0,
     0.0,
     0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    30.0,
+    0.3,
 };
 
 const int b747_input_required_when[B747_N_IN] = {
@@ -240,6 +264,14 @@ const int b747_input_required_when[B747_N_IN] = {
     40,
     40,
     40,
+    -1,
+    -1,
+    -1,
+    -1,
+    -1,
+    -1,
+    -1,
+    -1,
     -1,
     -1,
     -1,

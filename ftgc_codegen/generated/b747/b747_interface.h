@@ -73,6 +73,14 @@ extern "C" {
 #define B747_IN_wind_d_est 55 /* [m/s] down wind component as measured (INS minus air data): the guidance and the flight-path loop fly the ground-referenced path; default 0.0 */
 #define B747_IN_gs_lift_ff_share 56 /* [1] lift feed-forward on the final: with the flaps at 25-30 the alpha command also gets this share of the alpha that holds the lift at the measured airspeed, 2 (alpha - alpha_0) (V_cmd - Vt) / V_cmd with CR-2144 FC1's alpha - alpha_0 (model.LIFT_FF_ALPHA_RAD); 0: none; default 0.0 */
 #define B747_IN_gs_capture_length 57 /* [m] glide-slope capture from level flight: the path starts level at (gs_x0, gs_y0, gs_h0) and blends onto the slope over this ground length, its curvature rising and falling as 1 - cos, the slope line through the corner at half of it (guidance.GlideSlope); 0: the slope starts at the start point (the seed's corner); default 0.0 */
+#define B747_IN_gs_flare_law 58 /* [1] 1: in the flare the elevator is the sink-rate regulator (model._flare_elevator, gains from flare_law.design) and the cascade's pitch channels are held; 0: the cascade flies the flare (the seed's approach); default 0.0 */
+#define B747_IN_gs_flare_k_alpha 59 /* [1] flare regulator's gain on the inertial alpha (flare_law.FlareGains); default 0.0 */
+#define B747_IN_gs_flare_k_theta 60 /* [1] flare regulator's gain on theta (flare_law.FlareGains); default 0.0 */
+#define B747_IN_gs_flare_k_q 61 /* [s] flare regulator's gain on q (flare_law.FlareGains); default 0.0 */
+#define B747_IN_gs_flare_k_elevator 62 /* [1] flare regulator's gain on the elevator's last applied value (flare_law.FlareGains); default 0.0 */
+#define B747_IN_gs_flare_k_int 63 /* [rad/m] flare regulator's gain on the climb-rate error's integral (flare_law.FlareGains); default 0.0 */
+#define B747_IN_gs_flare_z_alpha 64 /* [m/s^2] flare regulator's feed-forward: the climb acceleration per rad of inertial alpha at its design point (flare_law.FlareGains.z_alpha); default 30.0 */
+#define B747_IN_gs_flare_alpha_max 65 /* [rad] flare regulator's alpha protection: nose-down elevator on the inertial alpha above this (model.FLARE_ALPHA_PROT_GAIN), the integral held; default 0.3 */
 
 /* controller outputs: out[0 .. B747_N_OUT - 1] */
 #define B747_OUT_throttle 0 /* [1] throttle command: fraction 0..1 of the model's own engine law T_i = k_i throttle T_SL (rho/rho0)^n per engine (models/b747/aircraft.py, data.json engines); not a lever angle or N1 */
@@ -125,7 +133,16 @@ extern "C" {
 #define B747_TEL_inner_position_limited 45 /* [1] loop 'inner': output channels of this loop held at a position limit in this step */
 
 /* controller states (b747_states()) */
-#define B747_N_XC 0
+#define B747_N_XC 9
+#define B747_XC_flare_alpha0 0 /* [rad] inertial alpha at the flare regulator's entry (follows it before) */
+#define B747_XC_flare_theta0 1 /* [rad] pitch angle at the flare regulator's entry */
+#define B747_XC_flare_elevator0 2 /* [rad] elevator at the flare regulator's entry */
+#define B747_XC_flare_hdot0 3 /* [m/s] inertial climb rate at the flare regulator's entry */
+#define B747_XC_flare_int 4 /* [m] integral of the climb-rate error h' - h'_flare in the flare regulator's mode */
+#define B747_XC_flare_time 5 /* [s] time since the flare regulator's entry (0 before) */
+#define B747_XC_flare_h_off 6 /* [m] the flare law's h_off (h' = -(h - h_off) / tau), held from the regulator's entry */
+#define B747_XC_flare_cmd 7 /* [rad] the elevator command of the last step (the flare regulator's rate limit's reference) */
+#define B747_XC_flare_vg0 8 /* [m/s] ground speed at the flare regulator's entry */
 
 extern const char *const b747_input_names[B747_N_IN];
 extern const char *const b747_input_units[B747_N_IN];

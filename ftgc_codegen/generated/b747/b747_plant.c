@@ -70,7 +70,7 @@ long b747_plant_ws_size(void)
 
 const char *b747_plant_source_hash(void)
 {
-    return "1d27e1b311fce468a229fa2e644684f689406d1bca9cdd3ee7f1ee69267b5689";
+    return "3fe91b37a63b2b9d819c2b31c1d11c12513e7fe24dbe09d18724bc533c68740a";
 }
 
 const char *b747_plant_describe(int *counts)

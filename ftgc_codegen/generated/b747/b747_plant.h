@@ -43,7 +43,7 @@ const char *b747_plant_source_hash(void);
 
 /* Self-description for the loader: the hash of manifest.json's "layout" this plant was generated with, and its
  * counts (fills B747_PLANT_N_DESCRIBE ints: states, inputs, parameters, run-time inputs). */
-#define B747_PLANT_LAYOUT_HASH "c6cc9fc75af854c119d1779e94c6d21b3180547b1c376939d38cd26863ca29d0"
+#define B747_PLANT_LAYOUT_HASH "1ec118c3103dd42af19f0e91c2a56154cc673c7ddfb74a2b827e813ee8feb095"
 #define B747_PLANT_N_DESCRIBE 4
 const char *b747_plant_describe(int *counts);
 

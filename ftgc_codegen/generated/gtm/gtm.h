@@ -27,7 +27,7 @@ extern "C" {
 #define GTM_N_TEL 16
 #define GTM_N_STAGES 2
 #define GTM_N_TEL_LOOP 8
-#define GTM_SOURCE_HASH "43ad948ab3606517ad14af5c53dbb5d126c2f79b526ab384b57f1f38ee826da1"
+#define GTM_SOURCE_HASH "c0a97882fbfd08e91ae9d14fbe207ac1d5486a854ed9d7b9e0b00e8532f8d56b"
 
 /* loop "sp": augmented state [int_dalpha, dalpha, q, z], inputs [de] */
 typedef struct {

@@ -74,7 +74,7 @@ long gtm_plant_ws_size(void)
 
 const char *gtm_plant_source_hash(void)
 {
-    return "43ad948ab3606517ad14af5c53dbb5d126c2f79b526ab384b57f1f38ee826da1";
+    return "c0a97882fbfd08e91ae9d14fbe207ac1d5486a854ed9d7b9e0b00e8532f8d56b";
 }
 
 const char *gtm_plant_describe(int *counts)

@@ -26,7 +26,7 @@ extern "C" {
 #define REF_BLEND_N_TEL 8
 #define REF_BLEND_N_STAGES 1
 #define REF_BLEND_N_TEL_LOOP 8
-#define REF_BLEND_SOURCE_HASH "32dc349f6debd14b99178aa6566cd54890b1d77ee05b642c99a3831de57eb9fa"
+#define REF_BLEND_SOURCE_HASH "5cb57ed03ad1b55bc92537b5abc92da889eeb5ec9f58097fd76ace9a63fcf436"
 
 /* loop "coupled": augmented state [x1, x2, x3], inputs [u1, u2] */
 typedef struct {

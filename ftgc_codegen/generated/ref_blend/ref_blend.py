@@ -9,7 +9,7 @@ Outputs : u1, u2
 """
 
 MODEL = "ref_blend"
-SOURCE_HASH = "32dc349f6debd14b99178aa6566cd54890b1d77ee05b642c99a3831de57eb9fa"
+SOURCE_HASH = "5cb57ed03ad1b55bc92537b5abc92da889eeb5ec9f58097fd76ace9a63fcf436"
 DT = 0.01
 INPUTS = ['x1', 'x2', 'x3']
 OUTPUTS = ['u1', 'u2']

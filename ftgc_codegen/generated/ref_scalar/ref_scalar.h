@@ -26,7 +26,7 @@ extern "C" {
 #define REF_SCALAR_N_TEL 8
 #define REF_SCALAR_N_STAGES 1
 #define REF_SCALAR_N_TEL_LOOP 8
-#define REF_SCALAR_SOURCE_HASH "72c577ff475084c63acc633ad51cb4d390da5e80f03b4e103f256931a564aa03"
+#define REF_SCALAR_SOURCE_HASH "576d39ac4cd97aaa7ebf289eb2a79e5e41e77a43bd31d8af9408acd51cdee323"
 
 /* loop "cubic": augmented state [x], inputs [u] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_scalar"
-SOURCE_HASH = "72c577ff475084c63acc633ad51cb4d390da5e80f03b4e103f256931a564aa03"
+SOURCE_HASH = "576d39ac4cd97aaa7ebf289eb2a79e5e41e77a43bd31d8af9408acd51cdee323"
 DT = 0.001
 INPUTS = ['x']
 OUTPUTS = ['u']

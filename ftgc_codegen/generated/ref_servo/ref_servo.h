@@ -26,7 +26,7 @@ extern "C" {
 #define REF_SERVO_N_TEL 8
 #define REF_SERVO_N_STAGES 1
 #define REF_SERVO_N_TEL_LOOP 8
-#define REF_SERVO_SOURCE_HASH "a2369c443f1b01e224420f290da856200a4bee7dac99a58f01413f85483ec111"
+#define REF_SERVO_SOURCE_HASH "d162449f8fa6418e94aac62f60f8c82fcf3d2ab8f6b0b12706d0de87f0699ae7"
 
 /* loop "pitch": augmented state [int_theta, theta, q, z], inputs [u] */
 typedef struct {

@@ -9,7 +9,7 @@ Outputs : u
 """
 
 MODEL = "ref_servo"
-SOURCE_HASH = "a2369c443f1b01e224420f290da856200a4bee7dac99a58f01413f85483ec111"
+SOURCE_HASH = "d162449f8fa6418e94aac62f60f8c82fcf3d2ab8f6b0b12706d0de87f0699ae7"
 DT = 0.005
 INPUTS = ['theta', 'q', 'ref_theta', 'd']
 OUTPUTS = ['u']

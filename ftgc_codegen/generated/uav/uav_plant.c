@@ -70,7 +70,7 @@ long uav_plant_ws_size(void)
 
 const char *uav_plant_source_hash(void)
 {
-    return "51e80fdf69ca28a6d5b5b839effc4b0f415156aa10d1cbcd04d1737d8aed3772";
+    return "acf0241687c447fe7d3bf8dd22763b4c1231af88455de383dd97f867aac8c365";
 }
 
 const char *uav_plant_describe(int *counts)

@@ -434,7 +434,21 @@ INPUTS = ["Vt", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "xe", "ye
           # the ground-referenced path (0: still air)
           "wind_n_est", "wind_e_est", "wind_d_est",
           "gs_lift_ff_share",  # the lift feed-forward's share on the final (LIFT_FF_ALPHA_RAD; 0: none)
-          "gs_capture_length"]  # the capture from level flight onto the slope (guidance.GlideSlope; 0: none)
+          "gs_capture_length",  # the capture from level flight onto the slope (guidance.GlideSlope; 0: none)
+          # gs_flare_law = 1: the flare's elevator is the sink-rate regulator (FLARE_* below, flare_law.py), not
+          # the cascade's; its gains and feed-forward, and the inertial alpha it holds below
+          "gs_flare_law", "gs_flare_k_alpha", "gs_flare_k_theta", "gs_flare_k_q", "gs_flare_k_elevator",
+          "gs_flare_k_int", "gs_flare_z_alpha", "gs_flare_alpha_max"]
+# the flare regulator's controller states: the values at its entry (inertial alpha, theta, elevator, climb rate)
+# and the climb-rate error's integral
+FLARE_STATES = ("flare_alpha0", "flare_theta0", "flare_elevator0", "flare_hdot0", "flare_int", "flare_time",
+                "flare_h_off", "flare_cmd", "flare_vg0")
+# The exponential flare asks its climb acceleration (-h'/tau) at once at its entry (guidance.GlideSlope is C1, not
+# C2): the regulator's feed-forward of it is faded in over this time, else the entry kicked the elevator 5 deg
+# nose-up at its rate limit and back
+FLARE_FF_RAMP_S = 2.0
+# nose-down elevator per rad of inertial alpha above gs_flare_alpha_max (the regulator's alpha protection)
+FLARE_ALPHA_PROT_GAIN = 3.0
 
 # ZEM guidance gains for the B747 (the seed gives N, t_go only for the UAV, Table 4.2). The time constants are
 # those of the closed flight-path and speed loops (measured on the fpa doublet); N and t_go set how hard the
@@ -523,7 +537,10 @@ def controller(loops: dict[str, Loop], dt: float = 0.02) -> Controller:
     speed = Stage(loops["speed"], x=i["Vt"], ref=V_c, u_init=ua[0],
                   params=ca.vertcat(i["alpha"], i["beta"], mu, gamma, i["h"], i["p"], i["q"], i["r"], *ua[1:], *cfg,
                                     i["throttle_trim"], *est))
-    path = Stage(loops["path"], x=ca.vertcat(gamma, chi_c + dchi), ref=ca.vertcat(gamma_c, chi_c),
+    # in the flare regulator's mode (below) the path loop's gamma channel is held: its reference the measured gamma
+    fl_on = mg * (i["gs_flare_law"] > 0) * in_flare
+    path = Stage(loops["path"], x=ca.vertcat(gamma, chi_c + dchi), ref=ca.vertcat(ca.if_else(fl_on, gamma, gamma_c),
+                                                                                chi_c),
                  freeze_on=(),
                  params=ca.vertcat(i["Vt"], i["beta"], i["h"], i["p"], i["q"], i["r"], speed.u[0], *ua[1:], *cfg,
                                    *est, i["alpha_trim"],
@@ -541,23 +558,86 @@ def controller(loops: dict[str, Loop], dt: float = 0.02) -> Controller:
         * (V_c - i["Vt"]) / V_c
     lo, hi = (float(v) for v in (loops["path"].u_lo[0], loops["path"].u_hi[0]))
     alpha_ref = ca.fmin(ca.fmax(path.u[0] + d_alpha + d_alpha_v, lo), hi)
+    # The flare regulator (gs_flare_law = 1) flies the elevator from the flare's entry to the touchdown; the
+    # cascade's pitch channels are then held where they are (their references the measured gamma, alpha and q),
+    # so their integrals do not wind and their coupled gains put nothing of an unfollowed pitch error into the
+    # bank, sideslip, aileron or rudder channels, which the cascade keeps flying.
+    xc = {n: ca.SX.sym(n) for n in FLARE_STATES}
     outer_cmd = (alpha_ref, 0.0, path.u[1])  # beta command 0: coordinated flight (seed §4.4.2)
+    outer_ref = (ca.if_else(fl_on, i["alpha"], alpha_ref), *outer_cmd[1:])
     outer = Stage(loops["outer"], x=ca.vertcat(i["alpha"], i["beta"], mu), antiwindup=OUTER_ANTIWINDUP,
-                  ref=ca.vertcat(*[c for n, c in zip(("alpha", "beta", "mu"), outer_cmd) if n in OUTER_TRACK]),
-                  setpoint=ca.vertcat(*outer_cmd),
+                  ref=ca.vertcat(*[c for n, c in zip(("alpha", "beta", "mu"), outer_ref) if n in OUTER_TRACK]),
+                  setpoint=ca.vertcat(*outer_ref),
                   freeze_on=("inner",),
                   params=ca.vertcat(i["Vt"], gamma, i["h"], speed.u[0], *ua[1:], *cfg, *est))
     m = i["mode_rates"]
     rate_ref = ca.vertcat(*[m * i[c] + (1 - m) * outer.u[k] for k, c in enumerate(("p_cmd", "q_cmd", "r_cmd"))])
-    inner = Stage(loops["inner"], x=ca.vertcat(i["p"], i["q"], i["r"]), ref=rate_ref, u_init=ca.vertcat(*ua[1:]),
+    inner_ref = ca.vertcat(rate_ref[0], ca.if_else(fl_on, i["q"], rate_ref[1]), rate_ref[2])
+    inner = Stage(loops["inner"], x=ca.vertcat(i["p"], i["q"], i["r"]), ref=inner_ref, u_init=ca.vertcat(*ua[1:]),
                   antiwindup=INNER_ANTIWINDUP,
                   params=ca.vertcat(i["Vt"], i["alpha"], i["beta"], mu, gamma, i["h"], speed.u[0], *cfg, *est,
                                     i["elevator_trim"], i["aileron_trim"], i["rudder_trim"]))
-    outputs = ca.vertcat(speed.u[0], inner.u, alpha_ref, path.u[1], rate_ref, V_c, gamma_c, chi_c, above, right)
+    elevator, flare_rates = _flare_elevator(i, xc, v_ned, V_g, h_off, fl_on, inner.u[0], dt)
+    outputs = ca.vertcat(speed.u[0], elevator, inner.u[1:], alpha_ref, path.u[1], rate_ref, V_c, gamma_c, chi_c,
+                         above, right)
     return Controller(list(i.values()), [speed, path, outer, inner], outputs,
                       ["throttle", "elevator", "aileron", "rudder", "alpha_cmd", "mu_cmd", "p_cmd_out",
                        "q_cmd_out", "r_cmd_out", "V_cmd_out", "gamma_cmd_out", "chi_cmd_out", "gs_above_m",
-                       "gs_right_m"], dt=dt)
+                       "gs_right_m"], dt=dt, states=list(xc.values()), state_rates=flare_rates,
+                      state_init=[0.0] * len(FLARE_STATES))
+
+
+def _flare_elevator(i: dict[str, ca.SX], xc: dict[str, ca.SX], v_ned: ca.SX, V_g: ca.SX, h_off: ca.SX, on: ca.SX,
+                    cascade: ca.SX, dt: float) -> tuple[ca.SX, ca.SX]:
+    """The flare regulator's elevator (flare_law.py) where ``on``, else the cascade's, and the rates of its states.
+
+    delta_e = delta_e0 - K (x - x_ref) - k_int int (h' - h'_ref) dt with x = (alpha_i, theta, q, delta_e) about their
+    values at the flare's entry (latched states, so the law starts where the aircraft is):
+    - alpha_i = alpha + W_down / Vt, the inertial alpha: the vane's less the gust's, so the law does not chase the
+      turbulence's alpha (the wind estimate is exact below the flare entry: air_data.py raw_below);
+    - h'_ref = -(h - h_off) / tau, the exponential flare (guidance.GlideSlope) with h_off held from the entry: the
+      cascade's h_off follows the target's ground speed, whose along-track gusts move h'_ref by tan(gamma) per m/s
+      (sigma_u 3 m/s near the ground, moderate: 0.16 m/s), ~2 deg of elevator through the theta gain;
+    - x_ref shifts alpha_i and theta by the alpha of the flare law's climb acceleration h''_ref = -h' / tau
+      (z_alpha; faded in over FLARE_FF_RAMP_S) and by the alpha that holds the lift against the speed lost since
+      the entry, 2 (alpha - alpha_0)_FC1 (V_g0 - V_g) / V_g (eq. 2.39: L ~ V^2 (alpha - alpha_0); the inertial
+      speed, no gusts in it); theta also by the climb-rate change since the entry (gamma = theta - alpha).
+    Rate- and position-limited against the last command (flare_cmd: the cascade's before the entry), not against
+    the surface's position, which lags it (with the 0.1 s actuator lag that turned a 37 deg/s limit into ~6 deg/s
+    and the law into a 10 s, stop-to-stop oscillation); the integral holds while the command is past a stop or the
+    alpha protection acts (conditional integration)."""
+    lo, hi, rate = LIM["elevator"]
+    V = i["Vt"]
+    hd = -v_ned[2]
+    a_i = i["alpha"] + i["wind_d_est"] / V
+    hdd_ref = -hd / i["gs_tau_flare"]
+    da = ca.fmin(1.0, xc["flare_time"] / FLARE_FF_RAMP_S) * hdd_ref / i["gs_flare_z_alpha"]
+    # the lift lost with the speed bled off since the entry (the thrust retard, the flare's drag), from the inertial
+    # speed (no gusts in it): L ~ V^2 (alpha - alpha_0) (eq. 2.39) at CR-2144 FC1's alpha - alpha_0
+    da = da + 2.0 * LIFT_FF_ALPHA_RAD * (xc["flare_vg0"] - V_g) / V_g
+    hdot_ref = -(i["h"] - xc["flare_h_off"]) / i["gs_tau_flare"]
+    err = hd - hdot_ref
+    dx = ca.vertcat(a_i - xc["flare_alpha0"] - da,
+                    i["theta"] - xc["flare_theta0"] - (hdot_ref - xc["flare_hdot0"]) / V - da,
+                    i["q"], i["elevator_applied"] - xc["flare_elevator0"])
+    k = ca.vertcat(i["gs_flare_k_alpha"], i["gs_flare_k_theta"], i["gs_flare_k_q"], i["gs_flare_k_elevator"])
+    over = ca.fmax(0.0, a_i - i["gs_flare_alpha_max"])
+    v = xc["flare_elevator0"] - ca.dot(k, dx) - i["gs_flare_k_int"] * xc["flare_int"] + FLARE_ALPHA_PROT_GAIN * over
+    last = xc["flare_cmd"]
+    v_lim = ca.fmin(ca.fmax(ca.fmin(ca.fmax(v, last - rate * dt), last + rate * dt), lo), hi)
+    out = ca.if_else(on, v_lim, cascade)
+    ea = i["elevator_applied"]
+    integrate = (v > lo) * (v < hi) * (over <= 0.0)
+    # before the entry the states follow the entry values, so the law starts where the aircraft is; the law's own
+    # terms only inside if_else: without a flare (gs_tau_flare = 0, the other scenarios) they are not finite
+    track = 1.0 - on
+    rates = ca.vertcat(track * (a_i - xc["flare_alpha0"]) / dt, track * (i["theta"] - xc["flare_theta0"]) / dt,
+                       track * (ea - xc["flare_elevator0"]) / dt, track * (hd - xc["flare_hdot0"]) / dt,
+                       ca.if_else(on, ca.if_else(integrate, err, 0.0), -xc["flare_int"] / dt),
+                       on - track * xc["flare_time"] / dt,
+                       track * (h_off - xc["flare_h_off"]) / dt, (out - last) / dt,
+                       track * (V_g - xc["flare_vg0"]) / dt)
+    return out, rates
 
 
 def define() -> Model:

@@ -101,6 +101,29 @@ SIGNALS = Declarations(
             "(gs_x0, gs_y0, gs_h0) and blends onto the slope over this ground length, its curvature rising and "
             "falling as 1 - cos, the slope line through the corner at half of it (guidance.GlideSlope); 0: the "
             "slope starts at the start point (the seed's corner)", default=0.0, group=_GS),
+        par("gs_flare_law", "1", "1: in the flare the elevator is the sink-rate regulator (model._flare_elevator, "
+            "gains from flare_law.design) and the cascade's pitch channels are held; 0: the cascade flies the flare "
+            "(the seed's approach)", default=0.0, group=_GS),
+        *[par(f"gs_flare_k_{n}", u, f"flare regulator's gain on {w} (flare_law.FlareGains)", default=0.0,
+              group=_GS)
+          for n, u, w in (("alpha", "1", "the inertial alpha"), ("theta", "1", "theta"), ("q", "s", "q"),
+                          ("elevator", "1", "the elevator's last applied value"),
+                          ("int", "rad/m", "the climb-rate error's integral"))],
+        par("gs_flare_z_alpha", "m/s^2", "flare regulator's feed-forward: the climb acceleration per rad of "
+            "inertial alpha at its design point (flare_law.FlareGains.z_alpha)", default=30.0, group=_GS),
+        par("gs_flare_alpha_max", "rad", "flare regulator's alpha protection: nose-down elevator on the inertial "
+            "alpha above this (model.FLARE_ALPHA_PROT_GAIN), the integral held", default=0.3, group=_GS),
+    ],
+    controller_states=[
+        out("flare_alpha0", "rad", "inertial alpha at the flare regulator's entry (follows it before)"),
+        out("flare_theta0", "rad", "pitch angle at the flare regulator's entry"),
+        out("flare_elevator0", "rad", "elevator at the flare regulator's entry"),
+        out("flare_hdot0", "m/s", "inertial climb rate at the flare regulator's entry"),
+        out("flare_int", "m", "integral of the climb-rate error h' - h'_flare in the flare regulator's mode"),
+        out("flare_time", "s", "time since the flare regulator's entry (0 before)"),
+        out("flare_h_off", "m", "the flare law's h_off (h' = -(h - h_off) / tau), held from the regulator's entry"),
+        out("flare_cmd", "rad", "the elevator command of the last step (the flare regulator's rate limit's reference)"),
+        out("flare_vg0", "m/s", "ground speed at the flare regulator's entry"),
     ],
     controller_outputs=[
         out("throttle", "1", "throttle command: " + _ENGINE),
