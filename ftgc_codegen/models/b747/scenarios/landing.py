@@ -19,6 +19,7 @@ from ftgc_codegen.errors import FtgcError
 from ftgc_codegen.scenarios.base import Scenario, SimResult, register
 from ftgc_codegen.scenarios.flight_metrics import load_factor, running_trim, slow_oscillation, stall_margin
 
+from ..aircraft import make_aircraft
 from .flights import ALT0, V0, actuator_metrics, b747_trim, flight_path_series, fly
 
 TCH_M = 15.0  # threshold crossing height of the glide path (50 ft)
@@ -298,13 +299,33 @@ LANDING_FLARE_TAU_S = 10.0
 # feed-forward floated (zone 26 of 40). Without the feed-forward 1.0 alone lands the still air at 1.42 m/s.
 # Campaign figures (100 moderate seeds, against both unchanged): the closing note.
 LANDING_LIFT_FF_SHARE = 0.5
-LANDING_TOUCHDOWN_SINK_MPS = 1.0
+LANDING_TOUCHDOWN_SINK_MPS = 1.3  # the flare regulator's (below); the cascade's flare had 1.0
 LANDING_FLARE_SINK_GAIN = 0.25 * math.pi / 180.0  # rad of alpha per m/s
+# The flare's elevator law (issue 17 item 5): the sink-rate regulator of flare_law.py flies the elevator from the
+# flare's entry to the touchdown (model.py gs_flare_law; the figures above are the cascade's flare, gs_flare_law = 0).
+# The cascade (gamma -> vane alpha -> q -> elevator) touched down in moderate turbulence with sigma 0.91 m/s, 1.8x
+# flare_bound's floor; the regulator, with the speed lost since the entry held in its lift (model._flare_elevator),
+# 0.53-0.65 m/s (campaign seeds 0-39, 15 kt crosswind, 0.1 s lag; the closing note). It follows the flare law more
+# closely than the cascade did, so it also floats further: the sink target 1.0 m/s landed the still air at 736 m
+# (0.82 m/s) and 8 of 40 moderate runs past the zone (751 +- 154 m); at 1.3 m/s still air 573 m, 1.13 m/s, and the
+# 40 runs 567 +- 135 m, all in the zone. Tried and not kept (seeds 0-39): tau 6 or 8 s (no better, the alpha
+# margin smaller), a thrust retard to idle from 10 m (the float's spread halved, the touchdowns 0.5 m/s harder),
+# the rate weight x3 or x10 (the elevator at its stops about as long).
+# Its gains are flare_law.design()'s at its defaults, written out here (tests/b747/test_b747_flare_law.py designs
+# them again and compares). Its alpha protection keeps the inertial alpha FLARE_ALPHA_MARGIN_DEG below the flaps-30
+# stall break, room for the gusts' own alpha (moderate: sigma_w ~1.5 m/s, ~1.2 deg at 71 m/s).
+FLARE_GAINS = dict(gs_flare_k_alpha=8.672730087638174, gs_flare_k_theta=-14.530352547334688,
+                   gs_flare_k_q=-4.5742268169259725, gs_flare_k_elevator=-0.6016173171857877,
+                   gs_flare_k_int=-0.03333333333333312, gs_flare_z_alpha=30.82221677925044)
+FLARE_ALPHA_MARGIN_DEG = 6.0
+_STALL_FLAPS_30 = make_aircraft().stall_alpha(30.0)  # [rad] the landing configuration's lift knee (19.2 deg)
 LANDING = dict(gs_x0=0.0, gs_y0=0.0, gs_h0=ALT0, gs_heading=0.0, gs_gamma_deg=LANDING_GAMMA_DEG,
                gs_h_flare=flare_height(V_APP, LANDING_GAMMA_DEG, LANDING_FLARE_TAU_S, LANDING_TOUCHDOWN_SINK_MPS),
                gs_flare_sink_gain=LANDING_FLARE_SINK_GAIN, gs_lift_ff_share=LANDING_LIFT_FF_SHARE,
                gs_tau_flare=LANDING_FLARE_TAU_S, gs_speed=V0, gs_t0=0.0,
-               gs_capture_length=capture_length(V0, LANDING_GAMMA_DEG))
+               gs_capture_length=capture_length(V0, LANDING_GAMMA_DEG),
+               gs_flare_law=1.0, **FLARE_GAINS,
+               gs_flare_alpha_max=_STALL_FLAPS_30 - math.radians(FLARE_ALPHA_MARGIN_DEG))
 # Speed schedule along the path (the virtual target's airspeed): 150 m/s down to H_DECEL_END, then V_APP, a
 # stabilised approach from there on.
 H_DECEL_START, H_DECEL_END = 2700.0, 900.0
