@@ -146,7 +146,7 @@ def test_flare_law_hands_over_at_the_entry_only():
     names = list(M.INPUTS)
     outs = {}
     for law in (0.0, 1.0):
-        inp = _inputs(tr, 100.0, law)  # above the flare (h_flare 27.5 m); the path's start at the trim height
+        inp = _inputs(tr, 100.0, law)  # above the flare (h_flare 24.5 m): the path starts 500 m back at 100 m
         inp.update(gs_h0=100.0, gs_x0=inp["xe"] - 500.0)
         ctrl.reset()
         outs[law] = ctrl.step([inp[n] for n in names]).copy()
