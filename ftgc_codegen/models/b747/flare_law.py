@@ -25,8 +25,9 @@ from scipy.linalg import solve_continuous_are
 
 from . import flare_bound
 
-# the regulator's weights (FlareGains.design): the climb-rate error's integral, and the elevator rate's weight,
-# rho (rad/s)^-2 per (m/s)^2 of climb-rate error
+# the regulator's weights (design): the climb-rate error's integral, and the elevator rate's weight, rho
+# (rad/s)^-2 per (m/s)^2 of climb-rate error. A rho 3.3 or 10 times heavier calmed the elevator in moderate
+# turbulence and gave the touchdown sink spread back (the issue-17 closing note, stop 34)
 W_INT = 0.05
 RHO = 0.45
 DESIGN_SINK_MPS = 2.0  # the design point: the last second of a flare, sinking (flare_bound: 70 m/s, 2 m/s)
