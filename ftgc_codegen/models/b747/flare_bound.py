@@ -317,6 +317,21 @@ def _weights(n: int, lag_s: float, speed_weight: float) -> tuple[np.ndarray, np.
     return Cv, Kr
 
 
+def rate_weighted_lqr(A: np.ndarray, B: np.ndarray, Q: np.ndarray, rho: float, lag_s: float,
+                      elevator: int) -> np.ndarray:
+    """The state feedback v = -K X minimising E[X' Q X + rho elevator_rate^2], the elevator (state ``elevator``)
+    behind a first-order lag of its command v: its rate (v - delta_e) / lag = Kr X + v / lag, so
+    rho rate^2 = rho (Kr X)^2 + 2 rho (Kr X) v / lag + rho v^2 / lag^2 (a cross-weighted CARE)."""
+    from scipy.linalg import solve_continuous_are
+
+    Kr = np.zeros(A.shape[0])
+    Kr[elevator] = -1.0 / lag_s
+    R = np.array([[rho / lag_s**2]])
+    N = (rho / lag_s) * Kr[:, None]
+    P = solve_continuous_are(A, B, Q + rho * np.outer(Kr, Kr), R, s=N)
+    return np.linalg.solve(R, B.T @ P + N.T)[0]
+
+
 def regulator_cost(ac: Any, tr: Any, K: np.ndarray, rho: float, level: str = "moderate",
                    damage: str = "elevator=0.5", lag_s: float = 0.1, speed_weight: float = 0.01) -> float:
     """E[h'^2 + speed_weight dV^2 + rho elevator_rate^2] in stationary turbulence under the state feedback
@@ -342,7 +357,7 @@ def sink_rate_floor(ac: Any, tr: Any, level: str = "moderate", damage: str = "el
     that keeps the elevator's rate at ``rate_limit_sigmas`` standard deviations inside its rate limit. A control
     law that knows less (every real one) or meets the rate limit as a hard limit does no better than this floor.
     Returns the climb rate's, the elevator's and its rate's standard deviations, rho and the gain K."""
-    from scipy.linalg import solve_continuous_are, solve_continuous_lyapunov
+    from scipy.linalg import solve_continuous_lyapunov
 
     if not (math.isfinite(rate_limit_sigmas) and rate_limit_sigmas > 0.0):
         raise ValueError(f"rate_limit_sigmas must be a finite number > 0, got {rate_limit_sigmas}")
@@ -352,11 +367,7 @@ def sink_rate_floor(ac: Any, tr: Any, level: str = "moderate", damage: str = "el
     Q = np.outer(C, C) + np.outer(Cv, Cv)
 
     def solve(rho: float) -> dict[str, Any]:
-        # rho ((v - delta_e) / lag)^2 = rho (Kr X)^2 + 2 rho (Kr X) v / lag + rho v^2 / lag^2
-        R = np.array([[rho / lag_s**2]])
-        N = (rho / lag_s) * Kr[:, None]
-        P = solve_continuous_are(Aa, Ba, Q + rho * np.outer(Kr, Kr), R, s=N)
-        K = np.linalg.solve(R, Ba.T @ P + N.T)[0]
+        K = rate_weighted_lqr(Aa, Ba, Q, rho, lag_s, 4)
         S = solve_continuous_lyapunov(Aa - Ba @ K[None, :], -G @ G.T)
         rate = Kr - K / lag_s
         return {"sigma_climb_rate_mps": float(math.sqrt(C @ S @ C)),

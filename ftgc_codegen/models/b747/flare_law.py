@@ -21,7 +21,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.linalg import solve_continuous_are
 
 from . import flare_bound
 
@@ -79,15 +78,10 @@ def design(ac: Any, V: float = DESIGN_SPEED_MPS, sink_mps: float = DESIGN_SINK_M
     A[:4, :4], A[4, :4] = A4, c4
     B = np.zeros((n, 1))
     B[:4, 0] = b4
-    kr = np.zeros(n)
-    kr[3] = -1.0 / lag_s  # the elevator's rate is (u + kr x)
     Q = np.zeros((n, n))
     Q[:4, :4] = np.outer(c4, c4)
     Q[4, 4] = w_int
-    R = np.array([[rho / lag_s**2]])
-    N = (rho / lag_s) * kr[:, None]
-    P = solve_continuous_are(A, B, Q + rho * np.outer(kr, kr), R, s=N)
-    K = np.linalg.solve(R, B.T @ P + N.T)[0]
+    K = flare_bound.rate_weighted_lqr(A, B, Q, rho, lag_s, 3)
     return FlareGains(*(float(k) for k in K), z_alpha=float(-V * A4[0, 0]))
 
 
